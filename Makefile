@@ -1,0 +1,63 @@
+# make demo   build the extension (release) and run the main job on its embedded defaults
+# make test   build, then cargo test, pytest and the linters
+# make bench  build, then the benchmarks against the peers (needs the [bench] extras)
+# make lint   cargo fmt --check, clippy -D warnings, ruff, ruff format --check, stubtest
+
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+PY     := $(BIN)/python
+export VIRTUAL_ENV := $(abspath $(VENV))
+export PATH := $(abspath $(BIN)):$(PATH)
+
+DEPS_STAMP  := $(VENV)/.deps
+BENCH_STAMP := $(VENV)/.bench-deps
+BUILD_STAMP := $(VENV)/.build
+RUST_SOURCES := $(shell find rust -name '*.rs' -o -name Cargo.toml) Cargo.toml Cargo.lock
+
+.PHONY: demo test bench lint build rust-test py-test clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+
+$(DEPS_STAMP): $(PY) pyproject.toml constraints.txt
+	$(PY) -m pip install -q -c constraints.txt maturin numpy scipy ezc3d pybullet matplotlib \
+		tqdm scikit-learn jax pytest hypothesis mypy ruff
+	touch $@
+
+$(BUILD_STAMP): $(DEPS_STAMP) $(RUST_SOURCES) pyproject.toml
+	$(BIN)/maturin develop --release --locked -q
+	touch $@
+
+build: $(BUILD_STAMP)
+
+demo: build
+	$(PY) -m clothfold demo
+
+rust-test:
+	cargo test --locked --release
+
+py-test: build
+	$(PY) -m pytest -q; status=$$?; \
+	if [ $$status -eq 5 ]; then echo "pytest collected no tests"; exit 1; fi; exit $$status
+
+lint: build
+	cargo fmt --all --check
+	cargo clippy --locked --workspace --all-targets --release -- -D warnings
+	$(BIN)/ruff check python tests examples benches
+	$(BIN)/ruff format --check python tests examples benches
+	$(PY) -m mypy.stubtest clothfold._core
+
+test: build rust-test py-test lint
+
+$(BENCH_STAMP): $(DEPS_STAMP)
+	$(PY) -m pip install -q -c constraints.txt open3d small_gicp ikpy
+	touch $@
+
+bench: build $(BENCH_STAMP)
+	cargo bench --locked -p clothfold-core
+	$(PY) benches/run.py
+
+clean:
+	rm -rf $(VENV) target

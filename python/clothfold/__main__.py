@@ -1,0 +1,7 @@
+"""``python -m clothfold``: the command line."""
+
+import sys
+
+from clothfold.cli import main
+
+sys.exit(main())

@@ -1,0 +1,333 @@
+//! Point-to-point ICP with nearest-neighbour correspondences, optional trimming and restarts
+//! from several starting poses.
+
+use nalgebra::Point3;
+
+use super::candidates::{principal_axes_starts, so3_grid};
+use super::kabsch::Moments;
+use super::nearest::NearestNeighbours;
+use super::rigid::Rigid;
+use crate::error::{Error, Result};
+
+/// How many starting poses ICP tries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Restarts {
+    /// Centroid alignment plus the principal-axes rotations (5 starts when the clouds' principal
+    /// axes are distinct, 25 when two of them are nearly interchangeable).
+    Auto,
+    /// Exactly this many starts: centroid alignment, then the 24 principal-axes rotations, then
+    /// rotations from a uniform grid over SO(3). `Count(1)` is plain ICP.
+    Count(usize),
+}
+
+/// ICP settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IcpOptions {
+    /// Maximum transform updates per start.
+    pub max_iterations: usize,
+    /// Convergence: stop when the mean error changes by less than this (metres).
+    pub tolerance: f64,
+    /// Fraction in [0, 1) of the worst pairs left out of each fit.
+    pub trim: f64,
+    /// Starting poses to try; the one with the lowest final mean error wins.
+    pub restarts: Restarts,
+}
+
+impl Default for IcpOptions {
+    fn default() -> Self {
+        IcpOptions {
+            max_iterations: 50,
+            tolerance: 1e-6,
+            trim: 0.0,
+            restarts: Restarts::Auto,
+        }
+    }
+}
+
+impl IcpOptions {
+    /// Checks the settings, naming the field at fault.
+    pub fn validate(&self) -> Result<()> {
+        if self.max_iterations == 0 {
+            return Err(Error::invalid("max_iterations", "must be at least 1"));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return Err(Error::invalid(
+                "tolerance",
+                format!("must be finite and >= 0, got {}", self.tolerance),
+            ));
+        }
+        if !(self.trim >= 0.0 && self.trim < 1.0) {
+            return Err(Error::invalid(
+                "trim",
+                format!("must be in [0, 1), got {}", self.trim),
+            ));
+        }
+        if self.restarts == Restarts::Count(0) {
+            return Err(Error::invalid("restarts", "must be 'auto' or at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// The outcome of [`icp`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IcpResult {
+    /// Maps source onto target: `target ≈ R · source + t`.
+    pub transform: Rigid,
+    /// Mean distance (metres) from each kept source point, aligned, to its nearest target point.
+    pub mean_error: f64,
+    /// Root-mean-square of the same distances.
+    pub rmse: f64,
+    /// Transform updates made by the winning start.
+    pub iterations: usize,
+    /// Whether the winning start met the tolerance before `max_iterations`.
+    pub converged: bool,
+    /// Index of the winning start (0 is the centroid alignment).
+    pub start: usize,
+}
+
+/// Scratch space reused across iterations and starts.
+struct Workspace {
+    moved: Vec<Point3<f64>>,
+    pairs: Vec<(usize, usize, f64)>,
+}
+
+/// Registers `source` onto `target` by point-to-point ICP.
+///
+/// Errors are over the source points' nearest neighbours (the kept ones when `trim > 0`).
+///
+/// # Errors
+/// Fewer than 3 points in either cloud, a trim that keeps fewer than 3 pairs, a cloud whose
+/// points all coincide, or invalid options.
+pub fn icp(
+    source: &[Point3<f64>],
+    target: &[Point3<f64>],
+    options: &IcpOptions,
+) -> Result<IcpResult> {
+    options.validate()?;
+    for (name, cloud) in [("source", source), ("target", target)] {
+        if cloud.len() < 3 {
+            return Err(Error::invalid(
+                name,
+                format!("needs at least 3 points, got {}", cloud.len()),
+            ));
+        }
+        if cloud.iter().all(|p| (p - cloud[0]).norm_squared() < 1e-18) {
+            return Err(Error::degenerate(name, "all points coincide"));
+        }
+    }
+    if kept_count(source.len(), options.trim) < 3 {
+        return Err(Error::invalid(
+            "trim",
+            format!("keeps fewer than 3 of {} pairs", source.len()),
+        ));
+    }
+    let index = NearestNeighbours::new(target);
+    Ok(icp_indexed(source, target, &index, options))
+}
+
+/// [`icp`] against a prebuilt index of `target`, without input checks.
+pub(crate) fn icp_indexed(
+    source: &[Point3<f64>],
+    target: &[Point3<f64>],
+    index: &NearestNeighbours,
+    options: &IcpOptions,
+) -> IcpResult {
+    let starts = starting_poses(source, target, options.restarts);
+    let mut work = Workspace {
+        moved: Vec::with_capacity(source.len()),
+        pairs: Vec::with_capacity(source.len()),
+    };
+    let mut best: Option<IcpResult> = None;
+    for (i, start) in starts.iter().enumerate() {
+        let mut result = refine(source, target, index, *start, options, &mut work);
+        result.start = i;
+        if best.is_none_or(|b| result.mean_error < b.mean_error) {
+            best = Some(result);
+        }
+    }
+    best.expect("at least one start")
+}
+
+fn kept_count(n: usize, trim: f64) -> usize {
+    n - (trim * n as f64).floor() as usize
+}
+
+fn starting_poses(
+    source: &[Point3<f64>],
+    target: &[Point3<f64>],
+    restarts: Restarts,
+) -> Vec<Rigid> {
+    match restarts {
+        Restarts::Auto => principal_axes_starts(source, target, false),
+        Restarts::Count(n) => {
+            let mut starts = principal_axes_starts(source, target, true);
+            starts.truncate(n);
+            if n > starts.len() {
+                let centroid_shift = starts[0].translation;
+                let cs = source
+                    .iter()
+                    .fold(nalgebra::Vector3::zeros(), |a, p| a + p.coords)
+                    / source.len() as f64;
+                let ct = cs + centroid_shift;
+                for rotation in so3_grid(n - starts.len()) {
+                    starts.push(Rigid {
+                        rotation,
+                        translation: ct - rotation * cs,
+                    });
+                }
+            }
+            starts
+        }
+    }
+}
+
+/// One ICP run from `start`.
+fn refine(
+    source: &[Point3<f64>],
+    target: &[Point3<f64>],
+    index: &NearestNeighbours,
+    start: Rigid,
+    options: &IcpOptions,
+    work: &mut Workspace,
+) -> IcpResult {
+    let keep = kept_count(source.len(), options.trim);
+    let mut transform = start;
+    let mut previous = f64::INFINITY;
+    let mut iterations = 0;
+    loop {
+        work.moved.clear();
+        work.moved.extend(source.iter().map(|p| transform.apply(p)));
+        work.pairs.clear();
+        for (i, q) in work.moved.iter().enumerate() {
+            let (j, d2) = index.nearest(q);
+            work.pairs.push((i, j, d2));
+        }
+        if keep < work.pairs.len() {
+            work.pairs
+                .select_nth_unstable_by(keep - 1, |a, b| a.2.total_cmp(&b.2));
+            work.pairs.truncate(keep);
+        }
+        let (sum, sum2) = work
+            .pairs
+            .iter()
+            .fold((0.0, 0.0), |(s, s2), p| (s + p.2.sqrt(), s2 + p.2));
+        let mean = sum / keep as f64;
+        let converged = (previous - mean).abs() <= options.tolerance;
+        if converged || iterations == options.max_iterations {
+            return IcpResult {
+                transform,
+                mean_error: mean,
+                rmse: (sum2 / keep as f64).sqrt(),
+                iterations,
+                converged,
+                start: 0,
+            };
+        }
+        previous = mean;
+        transform = Moments::accumulate(
+            work.pairs.iter().map(|&(i, j, _)| (&source[i], &target[j])),
+            None,
+        )
+        .solve();
+        iterations += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Rotation3, Vector3};
+
+    fn towel_ring() -> Vec<Point3<f64>> {
+        // 28 points around a 0.5 x 0.3 rectangle, gently curved.
+        let mut pts = Vec::new();
+        let (w, h) = (0.5, 0.3);
+        let per = [9usize, 5, 9, 5];
+        let corners = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h), (0.0, 0.0)];
+        for e in 0..4 {
+            for k in 0..per[e] {
+                let f = k as f64 / per[e] as f64;
+                let x = corners[e].0 + f * (corners[e + 1].0 - corners[e].0);
+                let y = corners[e].1 + f * (corners[e + 1].1 - corners[e].1);
+                pts.push(Point3::new(x, y, 0.05 * (3.0 * x).sin()));
+            }
+        }
+        pts
+    }
+
+    #[test]
+    fn recovers_small_rotation_exactly() {
+        let src = towel_ring();
+        let truth = Rigid {
+            rotation: *Rotation3::from_euler_angles(0.03, -0.02, 0.05).matrix(),
+            translation: Vector3::new(0.01, 0.005, -0.01),
+        };
+        let dst: Vec<_> = src.iter().map(|p| truth.apply(p)).collect();
+        let opts = IcpOptions {
+            restarts: Restarts::Count(1),
+            tolerance: 0.0,
+            max_iterations: 200,
+            ..Default::default()
+        };
+        let r = icp(&src, &dst, &opts).unwrap();
+        assert!(r.mean_error < 1e-9, "{}", r.mean_error);
+        assert!((r.transform.rotation - truth.rotation).norm() < 1e-8);
+    }
+
+    #[test]
+    fn restarts_escape_a_flipped_start() {
+        let src = towel_ring();
+        // Half a turn about the normal: plain ICP from the centroid is stuck far away.
+        let truth = Rigid {
+            rotation: *Rotation3::from_euler_angles(0.0, 0.0, 3.0).matrix(),
+            translation: Vector3::new(1.0, 0.0, 0.0),
+        };
+        let dst: Vec<_> = src.iter().map(|p| truth.apply(p)).collect();
+        let r = icp(&src, &dst, &IcpOptions::default()).unwrap();
+        assert!(r.mean_error < 1e-6, "{}", r.mean_error);
+    }
+
+    #[test]
+    fn trimming_ignores_an_outlier() {
+        let src = towel_ring();
+        let mut dst = src.clone();
+        dst[5] += Vector3::new(0.0, 0.0, 0.5);
+        let opts = IcpOptions {
+            trim: 0.1,
+            ..Default::default()
+        };
+        let r = icp(&src, &dst, &opts).unwrap();
+        assert!(r.mean_error < 1e-9);
+    }
+
+    #[test]
+    fn options_are_checked() {
+        let src = towel_ring();
+        for bad in [
+            IcpOptions {
+                max_iterations: 0,
+                ..Default::default()
+            },
+            IcpOptions {
+                tolerance: -1.0,
+                ..Default::default()
+            },
+            IcpOptions {
+                trim: 1.0,
+                ..Default::default()
+            },
+            IcpOptions {
+                restarts: Restarts::Count(0),
+                ..Default::default()
+            },
+        ] {
+            assert!(icp(&src, &src, &bad).is_err());
+        }
+        let tiny = IcpOptions {
+            trim: 0.95,
+            ..Default::default()
+        };
+        assert_eq!(icp(&src, &src, &tiny).unwrap_err().argument(), "trim");
+    }
+}

@@ -1,0 +1,39 @@
+//! The one place where core errors become Python exceptions.
+//!
+//! The exception classes are defined in Python (`clothfold.exceptions`), so users import them
+//! from where they import everything else; each is built with the message and the name of the
+//! argument at fault (or the frame, for simulation failures).
+
+use clothfold_core::Error;
+use pyo3::prelude::*;
+
+/// Converts a core [`Error`] into the matching `clothfold.exceptions` instance.
+pub fn to_py(err: Error) -> PyErr {
+    Python::attach(|py| build(py, &err).unwrap_or_else(|e| e))
+}
+
+fn build(py: Python<'_>, err: &Error) -> PyResult<PyErr> {
+    let module = py.import("clothfold.exceptions")?;
+    let class = match err {
+        Error::Shape { .. } => "ShapeError",
+        Error::NonFinite { .. } => "NonFiniteError",
+        Error::Degenerate { .. } => "DegenerateInputError",
+        Error::InvalidArgument { .. } => "InvalidArgumentError",
+    };
+    let instance = module
+        .getattr(class)?
+        .call1((err.to_string(), err.argument()))?;
+    Ok(PyErr::from_value(instance))
+}
+
+/// `?`-friendly conversion of core results.
+pub trait IntoPy<T> {
+    /// Maps the error side through [`to_py`].
+    fn py_err(self) -> PyResult<T>;
+}
+
+impl<T> IntoPy<T> for Result<T, Error> {
+    fn py_err(self) -> PyResult<T> {
+        self.map_err(to_py)
+    }
+}

@@ -1,0 +1,16 @@
+//! The native module `clothfold._core`: array conversion, GIL release and error mapping around
+//! `clothfold-core`. No numerics live here.
+
+use pyo3::prelude::*;
+
+mod arrays;
+mod errors;
+mod registration;
+
+/// The module's functions and classes, one `register` per concern.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    registration::register(m)?;
+    Ok(())
+}

@@ -14,6 +14,7 @@ __all__ = [
     "InvalidArgumentError",
     "NonFiniteError",
     "ShapeError",
+    "SimulationError",
 ]
 
 
@@ -39,3 +40,11 @@ class NonFiniteError(InvalidArgumentError):
 
 class DegenerateInputError(InvalidArgumentError):
     """A geometric input is degenerate (coincident points, zero area, ...)."""
+
+
+class SimulationError(ClothfoldError):
+    """A simulation went unstable; ``.frame`` is the output frame where it was detected."""
+
+    def __init__(self, message: str, frame: int | None = None) -> None:
+        super().__init__(message)
+        self.frame = frame

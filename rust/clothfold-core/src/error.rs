@@ -36,6 +36,14 @@ pub enum Error {
         /// What is degenerate about it.
         reason: String,
     },
+    /// A simulation went unstable (non-finite or exploding state) at an output frame.
+    #[error("simulation unstable at frame {frame}: {reason}")]
+    Simulation {
+        /// The output frame at which the state stopped being valid.
+        frame: usize,
+        /// What was observed.
+        reason: String,
+    },
     /// Any other invalid argument value (out of range, wrong option, …).
     #[error("{argument}: {reason}")]
     InvalidArgument {
@@ -72,13 +80,14 @@ impl Error {
         }
     }
 
-    /// The name of the argument at fault.
+    /// The name of the argument at fault (empty for a simulation failure, which has none).
     pub fn argument(&self) -> &str {
         match self {
             Error::Shape { argument, .. }
             | Error::NonFinite { argument, .. }
             | Error::Degenerate { argument, .. }
             | Error::InvalidArgument { argument, .. } => argument,
+            Error::Simulation { .. } => "",
         }
     }
 }

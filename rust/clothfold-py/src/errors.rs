@@ -6,6 +6,7 @@
 
 use clothfold_core::Error;
 use pyo3::prelude::*;
+use pyo3::IntoPyObjectExt;
 
 /// Converts a core [`Error`] into the matching `clothfold.exceptions` instance.
 pub fn to_py(err: Error) -> PyErr {
@@ -14,15 +15,15 @@ pub fn to_py(err: Error) -> PyErr {
 
 fn build(py: Python<'_>, err: &Error) -> PyResult<PyErr> {
     let module = py.import("clothfold.exceptions")?;
-    let class = match err {
-        Error::Shape { .. } => "ShapeError",
-        Error::NonFinite { .. } => "NonFiniteError",
-        Error::Degenerate { .. } => "DegenerateInputError",
-        Error::InvalidArgument { .. } => "InvalidArgumentError",
+    let argument = err.argument().into_bound_py_any(py)?;
+    let (class, detail) = match err {
+        Error::Shape { .. } => ("ShapeError", argument),
+        Error::NonFinite { .. } => ("NonFiniteError", argument),
+        Error::Degenerate { .. } => ("DegenerateInputError", argument),
+        Error::InvalidArgument { .. } => ("InvalidArgumentError", argument),
+        Error::Simulation { frame, .. } => ("SimulationError", frame.into_bound_py_any(py)?),
     };
-    let instance = module
-        .getattr(class)?
-        .call1((err.to_string(), err.argument()))?;
+    let instance = module.getattr(class)?.call1((err.to_string(), detail))?;
     Ok(PyErr::from_value(instance))
 }
 

@@ -19,7 +19,8 @@ from clothfold.registration import (
     rewards,
     ring_permutations,
 )
-from conftest import apply, folded_towel, random_rigid, towel_ring
+from clothfold.testing import apply_transform as apply
+from clothfold.testing import folded_towel, random_rigid, towel_ring
 
 CORNERS = [0, 9, 14, 23]
 

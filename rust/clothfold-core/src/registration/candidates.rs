@@ -7,24 +7,39 @@ use super::rigid::Rigid;
 /// Relative eigenvalue gap below which two principal axes count as interchangeable.
 const AXIS_GAP: f64 = 0.15;
 
-/// Centroid and principal axes (columns, by decreasing variance) of a cloud, with the variances.
-fn principal_frame(points: &[Point3<f64>]) -> (Vector3<f64>, Matrix3<f64>, Vector3<f64>) {
-    let n = points.len() as f64;
-    let centroid = points.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / n;
-    let cov = points.iter().fold(Matrix3::zeros(), |a, p| {
-        let d = p.coords - centroid;
-        a + d * d.transpose()
-    }) / n;
-    let eig = SymmetricEigen::new(cov);
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-    let axes = Matrix3::from_columns(&order.map(|i| eig.eigenvectors.column(i).into_owned()));
-    let values = Vector3::new(
-        eig.eigenvalues[order[0]],
-        eig.eigenvalues[order[1]],
-        eig.eigenvalues[order[2]],
-    );
-    (centroid, axes, values)
+/// A cloud's centroid and principal axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PrincipalFrame {
+    /// Mean of the points.
+    pub centroid: Vector3<f64>,
+    /// Principal axes as columns, by decreasing variance.
+    pub axes: Matrix3<f64>,
+    /// The variances along those axes.
+    pub variances: Vector3<f64>,
+}
+
+impl PrincipalFrame {
+    /// The principal frame of a non-empty cloud.
+    pub fn of(points: &[Point3<f64>]) -> Self {
+        let n = points.len() as f64;
+        let centroid = points.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / n;
+        let cov = points.iter().fold(Matrix3::zeros(), |a, p| {
+            let d = p.coords - centroid;
+            a + d * d.transpose()
+        }) / n;
+        let eig = SymmetricEigen::new(cov);
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+        PrincipalFrame {
+            centroid,
+            axes: Matrix3::from_columns(&order.map(|i| eig.eigenvectors.column(i).into_owned())),
+            variances: Vector3::new(
+                eig.eigenvalues[order[0]],
+                eig.eigenvalues[order[1]],
+                eig.eigenvalues[order[2]],
+            ),
+        }
+    }
 }
 
 /// True when two of the three principal variances are too close to tell their axes apart.
@@ -34,27 +49,28 @@ fn ambiguous(values: &Vector3<f64>) -> bool {
 }
 
 /// The 48 signed permutation matrices, those that keep the axis order first.
-fn signed_permutations() -> Vec<Matrix3<f64>> {
-    const PERMS: [[usize; 3]; 6] = [
-        [0, 1, 2],
-        [1, 0, 2],
-        [0, 2, 1],
-        [2, 1, 0],
-        [1, 2, 0],
-        [2, 0, 1],
-    ];
-    let mut out = Vec::with_capacity(48);
-    for perm in PERMS {
-        for signs in 0..8u32 {
-            let mut m = Matrix3::zeros();
-            for (row, &col) in perm.iter().enumerate() {
-                m[(row, col)] = if signs & (1 << row) != 0 { -1.0 } else { 1.0 };
+static SIGNED_PERMUTATIONS: std::sync::LazyLock<Vec<Matrix3<f64>>> =
+    std::sync::LazyLock::new(|| {
+        const PERMS: [[usize; 3]; 6] = [
+            [0, 1, 2],
+            [1, 0, 2],
+            [0, 2, 1],
+            [2, 1, 0],
+            [1, 2, 0],
+            [2, 0, 1],
+        ];
+        let mut out = Vec::with_capacity(48);
+        for perm in PERMS {
+            for signs in 0..8u32 {
+                let mut m = Matrix3::zeros();
+                for (row, &col) in perm.iter().enumerate() {
+                    m[(row, col)] = if signs & (1 << row) != 0 { -1.0 } else { 1.0 };
+                }
+                out.push(m);
             }
-            out.push(m);
         }
-    }
-    out
-}
+        out
+    });
 
 /// Starting poses for ICP of `source` onto `target`: first the centroid alignment with no
 /// rotation, then the rotations that map the source's principal axes onto the target's (up to
@@ -65,14 +81,31 @@ pub fn principal_axes_starts(
     target: &[Point3<f64>],
     all_orders: bool,
 ) -> Vec<Rigid> {
-    let (cs, es, vs) = principal_frame(source);
-    let (ct, et, vt) = principal_frame(target);
-    let all_orders = all_orders || ambiguous(&vs) || ambiguous(&vt);
-    let mut starts = vec![Rigid {
+    let mut starts = Vec::new();
+    starts_between(
+        &PrincipalFrame::of(source),
+        &PrincipalFrame::of(target),
+        all_orders,
+        &mut starts,
+    );
+    starts
+}
+
+/// [`principal_axes_starts`] from precomputed frames, appended to `starts`.
+pub fn starts_between(
+    source: &PrincipalFrame,
+    target: &PrincipalFrame,
+    all_orders: bool,
+    starts: &mut Vec<Rigid>,
+) {
+    let (cs, es) = (source.centroid, source.axes);
+    let (ct, et) = (target.centroid, target.axes);
+    let all_orders = all_orders || ambiguous(&source.variances) || ambiguous(&target.variances);
+    starts.push(Rigid {
         rotation: Matrix3::identity(),
         translation: ct - cs,
-    }];
-    for (i, m) in signed_permutations().into_iter().enumerate() {
+    });
+    for (i, m) in SIGNED_PERMUTATIONS.iter().enumerate() {
         if !all_orders && i >= 8 {
             break;
         }
@@ -84,7 +117,6 @@ pub fn principal_axes_starts(
             });
         }
     }
-    starts
 }
 
 /// `n` rotations spread near-uniformly over SO(3), deterministic (super-Fibonacci spirals,

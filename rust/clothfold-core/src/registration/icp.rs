@@ -3,9 +3,9 @@
 
 use nalgebra::Point3;
 
-use super::candidates::{principal_axes_starts, so3_grid};
+use super::candidates::{so3_grid, starts_between, PrincipalFrame};
 use super::kabsch::Moments;
-use super::nearest::NearestNeighbours;
+use super::nearest::{NearestNeighbours, Soa};
 use super::rigid::Rigid;
 use crate::error::{Error, Result};
 
@@ -86,10 +86,15 @@ pub struct IcpResult {
     pub start: usize,
 }
 
-/// Scratch space reused across iterations and starts.
-struct Workspace {
-    moved: Vec<Point3<f64>>,
+/// Scratch space reused across iterations, starts and calls.
+#[derive(Default)]
+pub(crate) struct Workspace {
+    moved: Soa,
+    index: Vec<usize>,
+    dist2: Vec<f64>,
+    scratch: Vec<f64>,
     pairs: Vec<(usize, usize, f64)>,
+    starts: Vec<Rigid>,
 }
 
 /// Registers `source` onto `target` by point-to-point ICP.
@@ -123,29 +128,44 @@ pub fn icp(
         ));
     }
     let index = NearestNeighbours::new(target);
-    Ok(icp_indexed(source, target, &index, options))
+    let frames = needs_frames(options.restarts)
+        .then(|| (PrincipalFrame::of(source), PrincipalFrame::of(target)));
+    Ok(icp_indexed(
+        source,
+        target,
+        &index,
+        frames.as_ref().map(|(a, b)| (a, b)),
+        options,
+        &mut Workspace::default(),
+    ))
 }
 
-/// [`icp`] against a prebuilt index of `target`, without input checks.
+/// Whether the starts for `restarts` use the clouds' principal frames.
+pub(crate) fn needs_frames(restarts: Restarts) -> bool {
+    restarts != Restarts::Count(1)
+}
+
+/// [`icp`] against a prebuilt index of `target`, without input checks. `frames` are the
+/// principal frames of source and target, needed unless `restarts` is `Count(1)`.
 pub(crate) fn icp_indexed(
     source: &[Point3<f64>],
     target: &[Point3<f64>],
     index: &NearestNeighbours,
+    frames: Option<(&PrincipalFrame, &PrincipalFrame)>,
     options: &IcpOptions,
+    work: &mut Workspace,
 ) -> IcpResult {
-    let starts = starting_poses(source, target, options.restarts);
-    let mut work = Workspace {
-        moved: Vec::with_capacity(source.len()),
-        pairs: Vec::with_capacity(source.len()),
-    };
+    let mut starts = std::mem::take(&mut work.starts);
+    starting_poses(source, target, frames, options.restarts, &mut starts);
     let mut best: Option<IcpResult> = None;
     for (i, start) in starts.iter().enumerate() {
-        let mut result = refine(source, target, index, *start, options, &mut work);
+        let mut result = refine(source, target, index, *start, options, work);
         result.start = i;
         if best.is_none_or(|b| result.mean_error < b.mean_error) {
             best = Some(result);
         }
     }
+    work.starts = starts;
     best.expect("at least one start")
 }
 
@@ -153,31 +173,43 @@ fn kept_count(n: usize, trim: f64) -> usize {
     n - (trim * n as f64).floor() as usize
 }
 
+fn centroid(points: &[Point3<f64>]) -> nalgebra::Vector3<f64> {
+    points
+        .iter()
+        .fold(nalgebra::Vector3::zeros(), |a, p| a + p.coords)
+        / points.len() as f64
+}
+
 fn starting_poses(
     source: &[Point3<f64>],
     target: &[Point3<f64>],
+    frames: Option<(&PrincipalFrame, &PrincipalFrame)>,
     restarts: Restarts,
-) -> Vec<Rigid> {
+    starts: &mut Vec<Rigid>,
+) {
+    starts.clear();
+    let (fs, ft) = match (restarts, frames) {
+        (Restarts::Count(1), _) | (_, None) => {
+            starts.push(Rigid {
+                rotation: nalgebra::Matrix3::identity(),
+                translation: centroid(target) - centroid(source),
+            });
+            return;
+        }
+        (_, Some(frames)) => frames,
+    };
     match restarts {
-        Restarts::Auto => principal_axes_starts(source, target, false),
+        Restarts::Auto => starts_between(fs, ft, false, starts),
         Restarts::Count(n) => {
-            let mut starts = principal_axes_starts(source, target, true);
+            starts_between(fs, ft, true, starts);
             starts.truncate(n);
-            if n > starts.len() {
-                let centroid_shift = starts[0].translation;
-                let cs = source
-                    .iter()
-                    .fold(nalgebra::Vector3::zeros(), |a, p| a + p.coords)
-                    / source.len() as f64;
-                let ct = cs + centroid_shift;
-                for rotation in so3_grid(n - starts.len()) {
-                    starts.push(Rigid {
-                        rotation,
-                        translation: ct - rotation * cs,
-                    });
-                }
+            let (cs, ct) = (fs.centroid, ft.centroid);
+            for rotation in so3_grid(n.saturating_sub(starts.len())) {
+                starts.push(Rigid {
+                    rotation,
+                    translation: ct - rotation * cs,
+                });
             }
-            starts
         }
     }
 }
@@ -196,13 +228,21 @@ fn refine(
     let mut previous = f64::INFINITY;
     let mut iterations = 0;
     loop {
-        work.moved.clear();
-        work.moved.extend(source.iter().map(|p| transform.apply(p)));
+        work.moved.fill(source.iter().map(|p| transform.apply(p)));
+        index.nearest_all(
+            &work.moved,
+            &mut work.index,
+            &mut work.dist2,
+            &mut work.scratch,
+        );
         work.pairs.clear();
-        for (i, q) in work.moved.iter().enumerate() {
-            let (j, d2) = index.nearest(q);
-            work.pairs.push((i, j, d2));
-        }
+        work.pairs.extend(
+            work.index
+                .iter()
+                .zip(&work.dist2)
+                .enumerate()
+                .map(|(i, (&j, &d2))| (i, j, d2)),
+        );
         if keep < work.pairs.len() {
             work.pairs
                 .select_nth_unstable_by(keep - 1, |a, b| a.2.total_cmp(&b.2));
@@ -229,7 +269,7 @@ fn refine(
             work.pairs.iter().map(|&(i, j, _)| (&source[i], &target[j])),
             None,
         )
-        .solve();
+        .solve_fast();
         iterations += 1;
     }
 }

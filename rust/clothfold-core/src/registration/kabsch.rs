@@ -125,21 +125,37 @@ impl Moments {
             sum_ss: 0.0,
             sum_tt: 0.0,
         };
+        // Plain scalar sums: this loop runs for every ICP iteration.
+        let (mut ss, mut st, mut sst) = ([0.0f64; 3], [0.0f64; 3], [0.0f64; 9]);
+        let (mut sss, mut stt, mut sw) = (0.0, 0.0, 0.0);
         for (i, (s, t)) in pairs.into_iter().enumerate() {
             if i == 0 {
                 m.shift_s = s.coords;
                 m.shift_t = t.coords;
             }
-            let s = s.coords - m.shift_s;
-            let t = t.coords - m.shift_t;
-            let w = weights.map_or(1.0, |w| w[i]);
-            m.weight += w;
-            m.sum_s += w * s;
-            m.sum_t += w * t;
-            m.sum_st += w * t * s.transpose();
-            m.sum_ss += w * s.norm_squared();
-            m.sum_tt += w * t.norm_squared();
+            let a = [s.x - m.shift_s.x, s.y - m.shift_s.y, s.z - m.shift_s.z];
+            let b = [t.x - m.shift_t.x, t.y - m.shift_t.y, t.z - m.shift_t.z];
+            let w = match weights {
+                Some(w) => w[i],
+                None => 1.0,
+            };
+            sw += w;
+            for r in 0..3 {
+                ss[r] += w * a[r];
+                st[r] += w * b[r];
+                for c in 0..3 {
+                    sst[3 * r + c] += w * b[r] * a[c];
+                }
+            }
+            sss += w * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+            stt += w * (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
         }
+        m.weight = sw;
+        m.sum_s = Vector3::from(ss);
+        m.sum_t = Vector3::from(st);
+        m.sum_st = Matrix3::from_row_slice(&sst);
+        m.sum_ss = sss;
+        m.sum_tt = stt;
         m
     }
 
@@ -149,6 +165,26 @@ impl Moments {
 
     fn target_spread(&self) -> f64 {
         (self.sum_tt - self.sum_t.norm_squared() / self.weight) / self.weight
+    }
+
+    /// Solves for the optimal proper rotation: by the quaternion (QCP) method, or by SVD of
+    /// the cross-covariance where the optimum is nearly degenerate.
+    pub(crate) fn solve_fast(&self) -> Rigid {
+        let cs = self.sum_s / self.weight;
+        let ct = self.sum_t / self.weight;
+        let h = self.sum_st - self.weight * ct * cs.transpose();
+        let spread = (self.sum_ss - self.weight * cs.norm_squared())
+            + (self.sum_tt - self.weight * ct.norm_squared());
+        match super::qcp::rotation(&h, spread) {
+            Some(rotation) => {
+                let (cs, ct) = (cs + self.shift_s, ct + self.shift_t);
+                Rigid {
+                    rotation,
+                    translation: ct - rotation * cs,
+                }
+            }
+            None => self.solve(),
+        }
     }
 
     /// Solves for the optimal proper rotation by SVD of the cross-covariance.

@@ -4,10 +4,13 @@ mod candidates;
 mod icp;
 mod kabsch;
 mod nearest;
+mod qcp;
 mod reward;
 mod rigid;
 
-pub use candidates::{principal_axes_starts, ring_permutations, so3_grid};
+pub use candidates::{
+    principal_axes_starts, ring_permutations, so3_grid, starts_between, PrincipalFrame,
+};
 pub use icp::{icp, IcpOptions, IcpResult, Restarts};
 pub use kabsch::{kabsch, kabsch_unchecked};
 pub use nearest::NearestNeighbours;

@@ -10,8 +10,8 @@ pub const BRUTE_FORCE_MAX: usize = 96;
 
 /// A nearest-neighbour index over a target cloud.
 pub enum NearestNeighbours {
-    /// Linear scan over the points (small clouds).
-    Brute(Vec<Point3<f64>>),
+    /// Linear scan over the points (small clouds), kept as a structure of arrays.
+    Brute(Soa),
     /// A k-d tree (large clouds).
     Tree(Box<ImmutableKdTree<f64, 3>>),
 }
@@ -20,14 +20,14 @@ impl NearestNeighbours {
     /// Builds the index; `points` must be non-empty and finite (checked by the caller).
     pub fn new(points: &[Point3<f64>]) -> Self {
         if points.len() <= BRUTE_FORCE_MAX {
-            return NearestNeighbours::Brute(points.to_vec());
+            return NearestNeighbours::Brute(Soa::from_points(points));
         }
         let entries: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
         match ImmutableKdTree::new_from_slice(&entries) {
             Ok(tree) => NearestNeighbours::Tree(Box::new(tree)),
             // Construction only fails on pathological inputs (e.g. too many identical points
             // for a leaf); a linear scan is always correct.
-            Err(_) => NearestNeighbours::Brute(points.to_vec()),
+            Err(_) => NearestNeighbours::Brute(Soa::from_points(points)),
         }
     }
 
@@ -38,8 +38,10 @@ impl NearestNeighbours {
         match self {
             NearestNeighbours::Brute(points) => {
                 let mut best = (0, f64::INFINITY);
-                for (i, p) in points.iter().enumerate() {
-                    let d = (p - q).norm_squared();
+                for i in 0..points.x.len() {
+                    let d = (points.x[i] - q.x).powi(2)
+                        + (points.y[i] - q.y).powi(2)
+                        + (points.z[i] - q.z).powi(2);
                     if d < best.1 {
                         best = (i, d);
                     }
@@ -53,6 +55,116 @@ impl NearestNeighbours {
                     .execute();
                 (r.item as usize, r.distance)
             }
+        }
+    }
+}
+
+/// Points as three coordinate arrays, so loops over them vectorise.
+#[derive(Debug, Clone, Default)]
+pub struct Soa {
+    /// x coordinates.
+    pub x: Vec<f64>,
+    /// y coordinates.
+    pub y: Vec<f64>,
+    /// z coordinates.
+    pub z: Vec<f64>,
+}
+
+impl Soa {
+    /// Copies points into the three arrays.
+    pub fn from_points(points: &[Point3<f64>]) -> Self {
+        let mut soa = Soa::default();
+        soa.fill(points.iter().copied());
+        soa
+    }
+
+    /// Replaces the contents with `points`, reusing the allocations.
+    pub fn fill(&mut self, points: impl ExactSizeIterator<Item = Point3<f64>>) {
+        let n = points.len();
+        self.x.resize(n, 0.0);
+        self.y.resize(n, 0.0);
+        self.z.resize(n, 0.0);
+        for (((p, x), y), z) in points
+            .zip(self.x.iter_mut())
+            .zip(self.y.iter_mut())
+            .zip(self.z.iter_mut())
+        {
+            (*x, *y, *z) = (p.x, p.y, p.z);
+        }
+    }
+}
+
+impl NearestNeighbours {
+    /// Nearest target of every query: writes target indices and squared distances.
+    /// `scratch` is working space, reused between calls.
+    pub fn nearest_all(
+        &self,
+        queries: &Soa,
+        index: &mut Vec<usize>,
+        dist2: &mut Vec<f64>,
+        scratch: &mut Vec<f64>,
+    ) {
+        let n = queries.x.len();
+        index.clear();
+        index.resize(n, 0);
+        dist2.clear();
+        dist2.resize(n, f64::INFINITY);
+        match self {
+            NearestNeighbours::Brute(targets) => {
+                scratch.clear();
+                scratch.resize(n, 0.0);
+                brute_force(queries, targets, scratch, dist2);
+                for (i, b) in index.iter_mut().zip(scratch.iter()) {
+                    *i = *b as usize;
+                }
+            }
+            NearestNeighbours::Tree(_) => {
+                for i in 0..n {
+                    let (j, d) =
+                        self.nearest(&Point3::new(queries.x[i], queries.y[i], queries.z[i]));
+                    index[i] = j;
+                    dist2[i] = d;
+                }
+            }
+        }
+    }
+}
+
+/// Brute-force nearest neighbours, on AVX2 where the processor has it. The target index is
+/// carried as an `f64` so that every lane operation has one width; without FMA, both paths
+/// compute bit-identical distances.
+fn brute_force(queries: &Soa, targets: &Soa, best: &mut [f64], dist2: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2, checked just above.
+            unsafe { brute_force_avx2(queries, targets, best, dist2) };
+            return;
+        }
+    }
+    brute_force_kernel(queries, targets, best, dist2);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn brute_force_avx2(queries: &Soa, targets: &Soa, best: &mut [f64], dist2: &mut [f64]) {
+    brute_force_kernel(queries, targets, best, dist2);
+}
+
+/// Target-major loop, so that the inner loop over queries vectorises.
+#[inline(always)]
+fn brute_force_kernel(queries: &Soa, targets: &Soa, best: &mut [f64], dist2: &mut [f64]) {
+    let n = best.len();
+    let (qx, qy, qz) = (&queries.x[..n], &queries.y[..n], &queries.z[..n]);
+    let dist2 = &mut dist2[..n];
+    for (j, ((&tx, &ty), &tz)) in targets.x.iter().zip(&targets.y).zip(&targets.z).enumerate() {
+        let jf = j as f64;
+        for i in 0..n {
+            let (dx, dy, dz) = (qx[i] - tx, qy[i] - ty, qz[i] - tz);
+            let d = dx * dx + dy * dy + dz * dz;
+            let closer = d < dist2[i];
+            dist2[i] = if closer { d } else { dist2[i] };
+            best[i] = if closer { jf } else { best[i] };
         }
     }
 }
@@ -79,11 +191,22 @@ mod tests {
         let cloud = lcg_cloud(2000, 7);
         let tree = NearestNeighbours::new(&cloud);
         assert!(matches!(tree, NearestNeighbours::Tree(_)));
-        let brute = NearestNeighbours::Brute(cloud.clone());
-        for q in lcg_cloud(300, 11) {
-            let (_, dt) = tree.nearest(&q);
-            let (_, db) = brute.nearest(&q);
+        let brute = NearestNeighbours::Brute(Soa::from_points(&cloud));
+        let queries = lcg_cloud(300, 11);
+        for q in &queries {
+            let (_, dt) = tree.nearest(q);
+            let (_, db) = brute.nearest(q);
             assert!((dt - db).abs() < 1e-15, "{dt} vs {db}");
+        }
+        let (mut ib, mut db) = (Vec::new(), Vec::new());
+        let (mut it, mut dt) = (Vec::new(), Vec::new());
+        let soa = Soa::from_points(&queries);
+        let mut scratch = Vec::new();
+        brute.nearest_all(&soa, &mut ib, &mut db, &mut scratch);
+        tree.nearest_all(&soa, &mut it, &mut dt, &mut scratch);
+        for (k, q) in queries.iter().enumerate() {
+            assert_eq!(brute.nearest(q), (ib[k], db[k]));
+            assert!((dt[k] - db[k]).abs() < 1e-15);
         }
     }
 }

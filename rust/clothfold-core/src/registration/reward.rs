@@ -4,7 +4,8 @@
 use nalgebra::Point3;
 use rayon::prelude::*;
 
-use super::icp::{icp_indexed, IcpOptions};
+use super::candidates::PrincipalFrame;
+use super::icp::{icp_indexed, needs_frames, IcpOptions, Workspace};
 use super::kabsch::Moments;
 use super::nearest::NearestNeighbours;
 use crate::error::{Error, Result};
@@ -44,10 +45,12 @@ pub fn reward_from_error_m(error_m: f64) -> f64 {
     (-(error_m * 1000.0) / ERROR_SCALE_MM).exp()
 }
 
-/// Training frames checked against the method's settings.
+/// Training frames checked against the method's settings, with their principal frames when the
+/// ICP restarts need them.
 struct Training<'a> {
     frames: &'a [Point3<f64>],
     k: usize,
+    principal: Vec<PrincipalFrame>,
 }
 
 impl<'a> Training<'a> {
@@ -100,7 +103,17 @@ impl<'a> Training<'a> {
                 }
             }
         }
-        Ok(Training { frames, k })
+        let principal = match method {
+            ErrorMethod::Icp(opts) if needs_frames(opts.restarts) => {
+                frames.chunks_exact(k).map(PrincipalFrame::of).collect()
+            }
+            _ => Vec::new(),
+        };
+        Ok(Training {
+            frames,
+            k,
+            principal,
+        })
     }
 
     fn check_current(&self, argument: &str, current: &[Point3<f64>]) -> Result<()> {
@@ -129,8 +142,12 @@ impl<'a> Training<'a> {
             ErrorMethod::Icp(opts) => {
                 // The current frame is ICP's target in every pair: index it once.
                 let index = NearestNeighbours::new(current);
+                let current_frame =
+                    needs_frames(opts.restarts).then(|| PrincipalFrame::of(current));
+                let mut work = Workspace::default();
                 for (i, frame) in self.frames.chunks_exact(self.k).enumerate() {
-                    let r = icp_indexed(frame, current, &index, opts);
+                    let frames = current_frame.as_ref().map(|c| (&self.principal[i], c));
+                    let r = icp_indexed(frame, current, &index, frames, opts, &mut work);
                     if r.mean_error < best.error {
                         best = MatchResult {
                             error: r.mean_error,
@@ -157,7 +174,7 @@ impl<'a> Training<'a> {
 /// Mean distance after the best rigid fit of `frame[i]` onto `current[p[i]]`.
 fn labelled_error(frame: &[Point3<f64>], current: &[Point3<f64>], p: &[usize]) -> f64 {
     let pairs = || frame.iter().zip(p.iter().map(|&j| &current[j]));
-    let fit = Moments::accumulate(pairs(), None).solve();
+    let fit = Moments::accumulate(pairs(), None).solve_fast();
     pairs().map(|(s, t)| (fit.apply(s) - t).norm()).sum::<f64>() / frame.len() as f64
 }
 

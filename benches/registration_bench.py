@@ -1,0 +1,260 @@
+"""Registration benchmark: clothfold's ICP and reward against Open3D, small_gicp and numpy/scipy.
+
+One run, one table, single thread everywhere (RAYON_NUM_THREADS / OMP_NUM_THREADS = 1, small_gicp
+num_threads=1). Medians of repeated calls. Peers that are not installed are reported as missing
+(install them with ``pip install -c constraints.txt open3d small_gicp``; Open3D also needs
+Debian's libusb-1.0-0).
+
+Run: python benches/registration_bench.py [--quick]
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("RAYON_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from clothfold.registration import icp, min_icp_error, ring_permutations
+from clothfold.testing import apply_transform as apply
+from clothfold.testing import folded_towel, random_rigid
+
+CORNERS = [0, 9, 14, 23]
+
+try:
+    import open3d as o3d
+
+    o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
+except Exception as exc:  # a missing peer is reported, not fatal
+    o3d = None
+    O3D_WHY = f"{type(exc).__name__}: {exc}"
+try:
+    import small_gicp
+except Exception as exc:
+    small_gicp = None
+    SG_WHY = f"{type(exc).__name__}: {exc}"
+
+
+def centroid_start(source: np.ndarray, target: np.ndarray) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = target.mean(0) - source.mean(0)
+    return m
+
+
+def numpy_icp(source: np.ndarray, target: np.ndarray, iterations: int = 50, tol: float = 1e-6) -> np.ndarray:
+    """Plain point-to-point ICP with scipy's k-d tree and Rotation.align_vectors."""
+    tree = cKDTree(target)
+    m = centroid_start(source, target)
+    prev = np.inf
+    for _ in range(iterations):
+        moved = apply(m, source)
+        d, j = tree.query(moved)
+        if abs(prev - d.mean()) <= tol:
+            break
+        prev = d.mean()
+        cs, ct = source.mean(0), target[j].mean(0)
+        r, _ = Rotation.align_vectors(target[j] - ct, source - cs)
+        m = np.eye(4)
+        m[:3, :3] = r.as_matrix()
+        m[:3, 3] = ct - r.apply(cs)
+    return m
+
+
+def open3d_icp(source: np.ndarray, target: np.ndarray, iterations: int = 50) -> np.ndarray:
+    s = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(source))
+    t = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(target))
+    r = o3d.pipelines.registration.registration_icp(
+        s,
+        t,
+        10.0,
+        centroid_start(source, target),
+        o3d.pipelines.registration.TransformationEstimationPointToPoint(),
+        o3d.pipelines.registration.ICPConvergenceCriteria(1e-6, 1e-6, iterations),
+    )
+    return np.asarray(r.transformation)
+
+
+def small_gicp_icp(source: np.ndarray, target: np.ndarray, iterations: int = 50) -> np.ndarray:
+    s, t = small_gicp.PointCloud(source), small_gicp.PointCloud(target)
+    r = small_gicp.align(
+        t,
+        s,
+        small_gicp.KdTree(t),
+        init_T_target_source=centroid_start(source, target),
+        registration_type="ICP",
+        max_correspondence_distance=10.0,
+        num_threads=1,
+        max_iterations=iterations,
+    )
+    return np.asarray(r.T_target_source)
+
+
+def ours_plain(source: np.ndarray, target: np.ndarray, iterations: int = 50) -> np.ndarray:
+    return icp(source, target, restarts=1, max_iterations=iterations).transform
+
+
+def ours_auto(source: np.ndarray, target: np.ndarray, iterations: int = 50) -> np.ndarray:
+    return icp(source, target, max_iterations=iterations).transform
+
+
+def median_time(fn: Callable[[], object], min_time: float = 0.3, min_runs: int = 5) -> float:
+    """Median seconds per call over batches lasting at least ~min_time in total."""
+    fn()
+    t0 = time.perf_counter()
+    fn()
+    once = max(time.perf_counter() - t0, 1e-7)
+    per_batch = max(1, int(0.02 / once))
+    batches = max(min_runs, int(min_time / (once * per_batch)))
+    times = []
+    for _ in range(batches):
+        t0 = time.perf_counter()
+        for _ in range(per_batch):
+            fn()
+        times.append((time.perf_counter() - t0) / per_batch)
+    return statistics.median(times)
+
+
+def peers() -> dict[str, Callable[..., np.ndarray] | None]:
+    return {
+        "clothfold, 1 start": ours_plain,
+        "clothfold, auto restarts": ours_auto,
+        "Open3D 0.20 point-to-point": open3d_icp if o3d is not None else None,
+        "small_gicp ICP": small_gicp_icp if small_gicp is not None else None,
+        "numpy/scipy ICP": numpy_icp,
+    }
+
+
+def random_folded(rng: np.random.Generator) -> np.ndarray:
+    return folded_towel(rng.uniform(0.6, 1.0), rng.uniform(0.3, 0.55), rng.uniform(0.25, 0.4), rng.uniform(0.5, 2.1))
+
+
+def towel_pair(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    towel = random_folded(rng)
+    truth = random_rigid(rng, max_angle=np.radians(30), max_shift=0.2)
+    return towel + rng.normal(0, 1e-3, towel.shape), apply(truth, towel) + rng.normal(0, 1e-3, towel.shape), truth
+
+
+def section_small(trials: int) -> None:
+    rng = np.random.default_rng(0)
+    src, dst, _ = towel_pair(rng)
+    pairs = [towel_pair(np.random.default_rng(100 + i)) for i in range(trials)]
+    print("\n## 28-marker towel frames, rotated up to 30 deg, 1 mm noise")
+    print(f"{'method':30} {'one ICP (us)':>13} {'vs ours':>8} {'true pose reached':>18}")
+    base = None
+    for name, fn in peers().items():
+        if fn is None:
+            print(f"{name:30} {'not installed':>13}")
+            continue
+        t = median_time(lambda fn=fn: fn(src, dst)) * 1e6
+        base = base or t
+        hits = 0
+        for s, d, truth in pairs:
+            m = fn(s, d)
+            angle = (Rotation.from_matrix(m[:3, :3]) * Rotation.from_matrix(truth[:3, :3]).inv()).magnitude()
+            hits += angle < np.radians(2)
+        print(f"{name:30} {t:13.1f} {t / base:8.2f} {hits / trials:17.1%}")
+
+
+def section_reward(n_train: int = 80) -> None:
+    rng = np.random.default_rng(1)
+
+    def final_frame() -> np.ndarray:
+        yaw = Rotation.from_euler("z", rng.uniform(0, 2 * np.pi)).as_matrix()
+        m = np.eye(4)
+        m[:3, :3] = yaw
+        m[:3, 3] = rng.uniform(-0.2, 0.2, 3) * [1, 1, 0]
+        return apply(m, random_folded(rng)) + rng.normal(0, 1e-3, (28, 3))
+
+    training = np.stack([final_frame() for _ in range(n_train)])
+    queries = [final_frame() for _ in range(40)]
+    perms = ring_permutations(28, CORNERS)
+    print(f"\n## The reward over {n_train} training finals (Algorithm 1), one query")
+    print(f"{'method':34} {'reward (ms)':>12}")
+    q = queries[0]
+    rows = {
+        "ICP, 1 start": {"restarts": 1},
+        "ICP, auto restarts": {},
+        "ICP, 24 starts": {"restarts": 24},
+        "labelled, 4 ring relabelings": {"method": "labelled", "permutations": perms},
+    }
+    for name, opts in rows.items():
+        t = median_time(lambda opts=opts: min_icp_error(training, q, **opts)) * 1e3
+        print(f"{name:34} {t:12.3f}")
+    for name, fn in (("Open3D, 80 ICPs", open3d_icp if o3d else None), ("small_gicp, 80 ICPs", small_gicp_icp)):
+        if fn is None or (fn is small_gicp_icp and small_gicp is None):
+            continue
+        t = median_time(lambda fn=fn: [fn(f, q) for f in training], min_time=0.5, min_runs=3) * 1e3
+        print(f"{name:34} {t:12.3f}")
+
+    print("\n## Reward agreement over 40 queries (reference: ICP with 24 starts)")
+    ref = [min_icp_error(training, q, restarts=24) for q in queries]
+    for name, opts in rows.items():
+        res = [min_icp_error(training, q, **opts) for q in queries]
+        over = [1000 * (r[0] - f[0]) for r, f in zip(res, ref, strict=True)]
+        differ = np.mean([r[1] != f[1] for r, f in zip(res, ref, strict=True)])
+        print(
+            f"{name:34} error over reference: median {np.median(over):6.2f} mm, "
+            f"max {np.max(over):6.2f} mm; other nearest towel in {differ:5.1%}"
+        )
+
+
+def section_large(sizes: list[int]) -> None:
+    print("\n## Large clouds, 50 iterations, small initial misalignment (3 deg, 2 cm)")
+    print(f"{'method':30} " + " ".join(f"{f'{n} pts (ms)':>15} {'rmse (mm)':>10}" for n in sizes))
+    clouds = {}
+    for n in sizes:
+        rng = np.random.default_rng(n)
+        u = rng.uniform(0, 1, (n, 2)) * [1.0, 0.6]
+        cloud = np.column_stack([u, 0.05 * np.sin(6 * u[:, 0]) * np.cos(4 * u[:, 1])])
+        truth = random_rigid(rng, max_angle=np.radians(3), max_shift=0.02)
+        clouds[n] = (cloud, apply(truth, cloud) + rng.normal(0, 5e-4, cloud.shape))
+    for name, fn in peers().items():
+        if name == "clothfold, auto restarts":
+            continue
+        if fn is None:
+            print(f"{name:30} not installed")
+            continue
+        cells = []
+        for n in sizes:
+            src, dst = clouds[n]
+            if name == "clothfold, 1 start":
+
+                def run(src=src, dst=dst):
+                    return icp(src, dst, restarts=1, tolerance=0.0, max_iterations=50).transform
+            else:
+
+                def run(src=src, dst=dst, fn=fn):
+                    return fn(src, dst, 50)
+
+            t = median_time(run, min_time=1.0, min_runs=3) * 1e3
+            m = run()
+            d, _ = cKDTree(dst).query(apply(m, src))
+            cells.append(f"{t:15.1f} {1000 * np.sqrt(np.mean(d**2)):10.3f}")
+        print(f"{name:30} " + " ".join(cells))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer trials, smaller clouds")
+    args = parser.parse_args()
+    print("# Registration benchmark (single thread, medians)")
+    if o3d is None:
+        print(f"Open3D missing: {O3D_WHY}")
+    if small_gicp is None:
+        print(f"small_gicp missing: {SG_WHY}")
+    section_small(60 if args.quick else 300)
+    section_reward()
+    section_large([10_000] if args.quick else [10_000, 100_000])
+
+
+if __name__ == "__main__":
+    main()

@@ -265,11 +265,7 @@ fn refine(
             };
         }
         previous = mean;
-        transform = Moments::accumulate(
-            work.pairs.iter().map(|&(i, j, _)| (&source[i], &target[j])),
-            None,
-        )
-        .solve_fast();
+        transform = Moments::from_matches(source, target, &work.pairs).solve_fast();
         iterations += 1;
     }
 }

@@ -159,6 +159,54 @@ impl Moments {
         m
     }
 
+    /// Unweighted moments of the matched pairs `(source[i], target[j])`, for ICP's inner loop:
+    /// straight-line sums with no per-pair branching.
+    pub(crate) fn from_matches(
+        source: &[Point3<f64>],
+        target: &[Point3<f64>],
+        pairs: &[(usize, usize, f64)],
+    ) -> Self {
+        let Some(&(i0, j0, _)) = pairs.first() else {
+            return Moments::accumulate(std::iter::empty(), None);
+        };
+        let (o, p) = (source[i0].coords, target[j0].coords);
+        let (mut sa, mut sb) = ([0.0f64; 3], [0.0f64; 3]);
+        let mut sab = [0.0f64; 9];
+        let (mut saa, mut sbb) = (0.0, 0.0);
+        for &(i, j, _) in pairs {
+            let (s, t) = (&source[i], &target[j]);
+            let a = [s.x - o.x, s.y - o.y, s.z - o.z];
+            let b = [t.x - p.x, t.y - p.y, t.z - p.z];
+            sa[0] += a[0];
+            sa[1] += a[1];
+            sa[2] += a[2];
+            sb[0] += b[0];
+            sb[1] += b[1];
+            sb[2] += b[2];
+            sab[0] += b[0] * a[0];
+            sab[1] += b[0] * a[1];
+            sab[2] += b[0] * a[2];
+            sab[3] += b[1] * a[0];
+            sab[4] += b[1] * a[1];
+            sab[5] += b[1] * a[2];
+            sab[6] += b[2] * a[0];
+            sab[7] += b[2] * a[1];
+            sab[8] += b[2] * a[2];
+            saa += a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+            sbb += b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
+        }
+        Moments {
+            shift_s: o,
+            shift_t: p,
+            weight: pairs.len() as f64,
+            sum_s: Vector3::from(sa),
+            sum_t: Vector3::from(sb),
+            sum_st: Matrix3::from_row_slice(&sab),
+            sum_ss: saa,
+            sum_tt: sbb,
+        }
+    }
+
     fn source_spread(&self) -> f64 {
         (self.sum_ss - self.sum_s.norm_squared() / self.weight) / self.weight
     }

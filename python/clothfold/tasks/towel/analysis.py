@@ -1,0 +1,126 @@
+"""Learning analyses of the towel paper: the regressor comparison of its Fig. 5 (NN, RBF, ν-SVR
+and ε-SVR for O → θ, with reduced and full inputs, on a 90/10 split)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from sklearn.multioutput import MultiOutputRegressor
+from sklearn.neural_network import MLPRegressor
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVR, NuSVR
+
+from clothfold.exceptions import InvalidArgumentError
+from clothfold.learn import RBFRegressor, fit_pca
+from clothfold.learn._checks import matrix
+
+__all__ = ["MODELS", "RegressorScore", "compare_regressors", "gripper_point_error"]
+
+#: Channels of one action frame: t, left xyz, right xyz.
+_CHANNELS = 7
+
+
+def gripper_point_error(predicted: ArrayLike, actual: ArrayLike) -> float:
+    """Mean Euclidean distance (metres) between predicted and actual gripper positions of actions
+    in the paper's layout (frames of ``[t, xl, yl, zl, xr, yr, zr]``), over frames and grippers."""
+    p = matrix("predicted", predicted)
+    a = matrix("actual", actual, cols=p.shape[1])
+    if p.shape != a.shape or p.shape[1] % _CHANNELS:
+        raise InvalidArgumentError(f"actual: shapes {p.shape} and {a.shape} are not matching actions", "actual")
+    frames = p.shape[1] // _CHANNELS
+    d = (p - a).reshape(p.shape[0], frames, _CHANNELS)[:, :, 1:].reshape(p.shape[0], frames, 2, 3)
+    return float(np.linalg.norm(d, axis=3).mean())
+
+
+@dataclass(frozen=True)
+class RegressorScore:
+    """One bar of Fig. 5: a model, its inputs, its test error and its training time."""
+
+    name: str
+    inputs: str
+    n_inputs: int
+    mean_error_cm: float
+    train_ms: float
+
+
+class _Scaled:
+    """A regressor fitted to standardised targets (SVR and MLP need comparable output scales)."""
+
+    def __init__(self, model: object) -> None:
+        self.model = model
+        self.scaler = StandardScaler()
+
+    def fit(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> _Scaled:
+        self.model.fit(x, self.scaler.fit_transform(y))  # type: ignore[attr-defined]
+        return self
+
+    def predict(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.scaler.inverse_transform(self.model.predict(x))  # type: ignore[attr-defined]
+
+
+def _nn(seed: int) -> _Scaled:
+    return _Scaled(MLPRegressor(hidden_layer_sizes=(64,), max_iter=3000, tol=1e-6, random_state=seed))
+
+
+def _nu_svr(seed: int) -> _Scaled:
+    return _Scaled(MultiOutputRegressor(NuSVR(C=10.0, nu=0.5, gamma="scale")))
+
+
+def _eps_svr(seed: int) -> _Scaled:
+    return _Scaled(MultiOutputRegressor(SVR(C=10.0, epsilon=0.01, gamma="scale")))
+
+
+def _rbf(seed: int) -> RBFRegressor:
+    return RBFRegressor(kernel="gaussian", smoothing=1e-6)
+
+
+#: The models of Fig. 5, by name: factories taking a seed.
+MODELS: dict[str, Callable[[int], object]] = {"NN": _nn, "RBF": _rbf, "nu-SVR": _nu_svr, "eps-SVR": _eps_svr}
+
+
+def compare_regressors(
+    observations: ArrayLike,
+    actions: ArrayLike,
+    *,
+    rng: np.random.Generator,
+    variance: float = 0.99,
+    test_fraction: float = 0.1,
+    models: Sequence[str] = tuple(MODELS),
+) -> list[RegressorScore]:
+    """Trains each model on a random ``1 - test_fraction`` of the pairs, with PCA-reduced and
+    with full observations, and scores the held-out pairs by :func:`gripper_point_error`.
+
+    The PCA is fitted on the training split only.
+    """
+    o = matrix("observations", observations, min_rows=4)
+    a = matrix("actions", actions, min_rows=4)
+    if a.shape[0] != o.shape[0]:
+        raise InvalidArgumentError(f"actions: {a.shape[0]} rows for {o.shape[0]} observations", "actions")
+    if not 0.0 < test_fraction < 1.0:
+        raise InvalidArgumentError(f"test_fraction: must be in (0, 1), got {test_fraction}", "test_fraction")
+    unknown = [m for m in models if m not in MODELS]
+    if unknown:
+        raise InvalidArgumentError(f"models: unknown {unknown}; known {list(MODELS)}", "models")
+    order = rng.permutation(o.shape[0])
+    n_test = max(1, round(test_fraction * o.shape[0]))
+    test, train = order[:n_test], order[n_test:]
+    pca = fit_pca(o[train], variance)
+    inputs = {
+        "reduced": (pca.transform(o[train]), pca.transform(o[test])),
+        "full": (o[train], o[test]),
+    }
+    seed = int(rng.integers(2**31 - 1))
+    scores = []
+    for name in models:
+        for label, (x_train, x_test) in inputs.items():
+            model = MODELS[name](seed)
+            t0 = time.perf_counter()
+            model.fit(x_train, a[train])  # type: ignore[attr-defined]
+            train_ms = 1000.0 * (time.perf_counter() - t0)
+            err = gripper_point_error(model.predict(x_test), a[test])  # type: ignore[attr-defined]
+            scores.append(RegressorScore(name, label, x_train.shape[1], 100.0 * err, train_ms))
+    return scores

@@ -208,8 +208,8 @@ def section_reward(n_train: int = 80) -> None:
 
 
 def section_large(sizes: list[int]) -> None:
-    print("\n## Large clouds, 50 iterations, small initial misalignment (3 deg, 2 cm)")
-    print(f"{'method':30} " + " ".join(f"{f'{n} pts (ms)':>15} {'rmse (mm)':>10}" for n in sizes))
+    """Large clouds: each method at its own default stopping rule, then all run to convergence
+    (ours stops when the error no longer changes at all; the peers at 50 iterations)."""
     clouds = {}
     for n in sizes:
         rng = np.random.default_rng(n)
@@ -217,29 +217,65 @@ def section_large(sizes: list[int]) -> None:
         cloud = np.column_stack([u, 0.05 * np.sin(6 * u[:, 0]) * np.cos(4 * u[:, 1])])
         truth = random_rigid(rng, max_angle=np.radians(3), max_shift=0.02)
         clouds[n] = (cloud, apply(truth, cloud) + rng.normal(0, 5e-4, cloud.shape))
-    for name, fn in peers().items():
-        if name == "clothfold, auto restarts":
-            continue
-        if fn is None:
-            print(f"{name:30} not installed")
-            continue
-        cells = []
-        for n in sizes:
-            src, dst = clouds[n]
-            if name == "clothfold, 1 start":
 
-                def run(src=src, dst=dst):
-                    return icp(src, dst, restarts=1, tolerance=0.0, max_iterations=50).transform
-            else:
+    def ours(src, dst, exhaustive):
+        r = icp(src, dst, restarts=1, tolerance=0.0 if exhaustive else 1e-6, max_iterations=50)
+        return r.transform, r.iterations
 
-                def run(src=src, dst=dst, fn=fn):
-                    return fn(src, dst, 50)
+    def o3d_run(src, dst, exhaustive):
+        s = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(src))
+        t = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(dst))
+        tol = 0.0 if exhaustive else 1e-6
+        r = o3d.pipelines.registration.registration_icp(
+            s,
+            t,
+            10.0,
+            centroid_start(src, dst),
+            o3d.pipelines.registration.TransformationEstimationPointToPoint(),
+            o3d.pipelines.registration.ICPConvergenceCriteria(tol, tol, 50),
+        )
+        return np.asarray(r.transformation), None
 
-            t = median_time(run, min_time=1.0, min_runs=3) * 1e3
-            m = run()
-            d, _ = cKDTree(dst).query(apply(m, src))
-            cells.append(f"{t:15.1f} {1000 * np.sqrt(np.mean(d**2)):10.3f}")
-        print(f"{name:30} " + " ".join(cells))
+    def sg_run(src, dst, exhaustive):
+        s, t = small_gicp.PointCloud(src), small_gicp.PointCloud(dst)
+        extra = {"rotation_epsilon": 0.0, "translation_epsilon": 0.0} if exhaustive else {}
+        r = small_gicp.align(
+            t,
+            s,
+            small_gicp.KdTree(t),
+            init_T_target_source=centroid_start(src, dst),
+            registration_type="ICP",
+            max_correspondence_distance=10.0,
+            num_threads=1,
+            max_iterations=50,
+            **extra,
+        )
+        return np.asarray(r.T_target_source), r.iterations
+
+    methods = {
+        "clothfold": ours,
+        "Open3D 0.20 point-to-point": o3d_run if o3d is not None else None,
+        "small_gicp ICP": sg_run if small_gicp is not None else None,
+    }
+    for exhaustive in (False, True):
+        title = "run to convergence (peers: 50 iterations)" if exhaustive else "each at its default stopping rule"
+        print(f"\n## Large clouds, 3 deg / 2 cm misalignment, 0.5 mm noise: {title}")
+        print(f"{'method':30} " + " ".join(f"{f'{n} pts (ms)':>15} {'iters':>5} {'rmse (mm)':>10}" for n in sizes))
+        for name, fn in methods.items():
+            if fn is None:
+                print(f"{name:30} not installed")
+                continue
+            cells = []
+            for n in sizes:
+                src, dst = clouds[n]
+                t = median_time(
+                    lambda fn=fn, src=src, dst=dst, ex=exhaustive: fn(src, dst, ex), min_time=1.0, min_runs=3
+                )
+                m, iters = fn(src, dst, exhaustive)
+                d, _ = cKDTree(dst).query(apply(m, src))
+                it = "-" if iters is None else str(iters)
+                cells.append(f"{t * 1e3:15.1f} {it:>5} {1000 * np.sqrt(np.mean(d**2)):10.4f}")
+            print(f"{name:30} " + " ".join(cells))
 
 
 def main() -> None:

@@ -229,11 +229,14 @@ fn refine(
     let mut iterations = 0;
     loop {
         work.moved.fill(source.iter().map(|p| transform.apply(p)));
+        // After the first pass, each point's previous match bounds its search.
+        let warm = iterations > 0;
         index.nearest_all(
             &work.moved,
             &mut work.index,
             &mut work.dist2,
             &mut work.scratch,
+            warm,
         );
         work.pairs.clear();
         work.pairs.extend(

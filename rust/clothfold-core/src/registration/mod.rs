@@ -3,6 +3,7 @@
 mod candidates;
 mod icp;
 mod kabsch;
+mod kdtree;
 mod nearest;
 mod qcp;
 mod reward;
@@ -13,7 +14,8 @@ pub use candidates::{
 };
 pub use icp::{icp, IcpOptions, IcpResult, Restarts};
 pub use kabsch::{kabsch, kabsch_unchecked};
-pub use nearest::NearestNeighbours;
+pub use kdtree::KdTree;
+pub use nearest::{NearestNeighbours, Soa};
 pub use reward::{
     min_error, reward_from_error_m, rewards, ErrorMethod, MatchResult, ERROR_SCALE_MM,
 };

@@ -1,8 +1,9 @@
 //! Nearest-neighbour search over a fixed target cloud: brute force for small clouds, a k-d tree
-//! (kiddo) for large ones.
+//! for large ones.
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::Point3;
+
+use super::kdtree::KdTree;
 
 /// Target clouds up to this many points are searched by brute force, which beats a tree for the
 /// 28-marker towel frames.
@@ -13,7 +14,7 @@ pub enum NearestNeighbours {
     /// Linear scan over the points (small clouds), kept as a structure of arrays.
     Brute(Soa),
     /// A k-d tree (large clouds).
-    Tree(Box<ImmutableKdTree<f64, 3>>),
+    Tree(Box<KdTree>),
 }
 
 impl NearestNeighbours {
@@ -22,13 +23,7 @@ impl NearestNeighbours {
         if points.len() <= BRUTE_FORCE_MAX {
             return NearestNeighbours::Brute(Soa::from_points(points));
         }
-        let entries: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
-        match ImmutableKdTree::new_from_slice(&entries) {
-            Ok(tree) => NearestNeighbours::Tree(Box::new(tree)),
-            // Construction only fails on pathological inputs (e.g. too many identical points
-            // for a leaf); a linear scan is always correct.
-            Err(_) => NearestNeighbours::Brute(Soa::from_points(points)),
-        }
+        NearestNeighbours::Tree(Box::new(KdTree::new(points)))
     }
 
     /// Index of the nearest target point to `q` and its squared distance. Ties go to the lowest
@@ -48,13 +43,7 @@ impl NearestNeighbours {
                 }
                 best
             }
-            NearestNeighbours::Tree(tree) => {
-                let r = tree
-                    .query(&[q.x, q.y, q.z])
-                    .nearest_one::<SquaredEuclidean<f64>>()
-                    .execute();
-                (r.item as usize, r.distance)
-            }
+            NearestNeighbours::Tree(tree) => tree.nearest(q),
         }
     }
 }
@@ -96,17 +85,23 @@ impl Soa {
 
 impl NearestNeighbours {
     /// Nearest target of every query: writes target indices and squared distances.
-    /// `scratch` is working space, reused between calls.
+    /// `scratch` is working space, reused between calls. With `warm`, `index` holds each query's
+    /// previous match on entry, whose distance bounds the tree search (the result is the same
+    /// exact nearest neighbour, found faster when the queries moved little).
     pub fn nearest_all(
         &self,
         queries: &Soa,
         index: &mut Vec<usize>,
         dist2: &mut Vec<f64>,
         scratch: &mut Vec<f64>,
+        warm: bool,
     ) {
         let n = queries.x.len();
-        index.clear();
-        index.resize(n, 0);
+        let warm = warm && index.len() == n;
+        if !warm {
+            index.clear();
+            index.resize(n, 0);
+        }
         dist2.clear();
         dist2.resize(n, f64::INFINITY);
         match self {
@@ -202,11 +197,23 @@ mod tests {
         let (mut it, mut dt) = (Vec::new(), Vec::new());
         let soa = Soa::from_points(&queries);
         let mut scratch = Vec::new();
-        brute.nearest_all(&soa, &mut ib, &mut db, &mut scratch);
-        tree.nearest_all(&soa, &mut it, &mut dt, &mut scratch);
+        brute.nearest_all(&soa, &mut ib, &mut db, &mut scratch, false);
+        tree.nearest_all(&soa, &mut it, &mut dt, &mut scratch, false);
         for (k, q) in queries.iter().enumerate() {
             assert_eq!(brute.nearest(q), (ib[k], db[k]));
             assert!((dt[k] - db[k]).abs() < 1e-15);
         }
+        // Warm start from the matches of slightly shifted queries: the same distances.
+        let shifted = Soa::from_points(
+            &queries
+                .iter()
+                .map(|p| p + nalgebra::Vector3::new(1e-3, -2e-3, 5e-4))
+                .collect::<Vec<_>>(),
+        );
+        let (mut iw, mut dw) = (it.clone(), Vec::new());
+        tree.nearest_all(&shifted, &mut iw, &mut dw, &mut scratch, true);
+        let (mut ic, mut dc) = (Vec::new(), Vec::new());
+        tree.nearest_all(&shifted, &mut ic, &mut dc, &mut scratch, false);
+        assert_eq!(dw, dc);
     }
 }

@@ -1,0 +1,225 @@
+"""Closed-form inverse kinematics of the 7-DoF WAM with the redundant joint J3 sampled.
+
+The WAM's J1-J3 axes meet at the shoulder and J5-J7 at the wrist. With J3 fixed the other six
+joints have a closed form: the grasp pose fixes the wrist centre ``W = p - (d7 + grasp) z``;
+the shoulder-wrist distance fixes J4 (two roots, independent of J3); the direction of ``W``
+fixes J2 then J1 (two roots); the remaining wrist rotation ``R_4^7 = Rz(q5) Ry(q6) Rz(q7)`` is a
+ZYZ Euler decomposition (two roots). Sampling J3 gives a family of exact solutions; the one
+chosen is the collision-free one closest to the previous configuration (the towel paper's way
+of resolving the redundancy).
+
+Derivation in DH frame 0 (the shoulder), with ``A = 0.045``, ``B = 0.3``, ``L = 0.55``:
+``|W|^2 = 2A^2 + B^2 + L^2 + 2A(B + L) sin q4 + 2(LB - A^2) cos q4`` and
+``W = Rz(q1) Ry(q2) Rz(q3) (A - A cos q4 + B sin q4, 0, L + A sin q4 + B cos q4)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as pb
+from numpy.typing import NDArray
+
+from clothfold.exceptions import InvalidArgumentError
+from clothfold.robot._geometry import quat_to_matrix, rpy_to_matrix
+from clothfold.robot.description import SIDES
+from clothfold.robot.kinematics import Robot
+from clothfold.robot.models import WAM_DH, WAM_GRASP_OFFSET, WAM_SHOULDER_HEIGHT
+
+__all__ = ["WamAnalyticIk", "wam_dh_forward", "wam_ik_candidates"]
+
+_A, _B, _L = WAM_DH[2][0], WAM_DH[4][2], WAM_DH[2][2]
+_TOOL = WAM_DH[6][2] + WAM_GRASP_OFFSET
+_K0 = 2 * _A**2 + _B**2 + _L**2
+_P = 2 * _A * (_B + _L)
+_Q = 2 * (_L * _B - _A**2)
+
+
+def _dh(theta: NDArray[np.float64], a: float, alpha: float, d: float) -> NDArray[np.float64]:
+    """Standard DH transforms ``(N, 4, 4)`` for angles ``theta (N,)``."""
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    m = np.zeros((theta.shape[0], 4, 4))
+    m[:, 0, 0], m[:, 0, 1], m[:, 0, 2], m[:, 0, 3] = ct, -st * ca, st * sa, a * ct
+    m[:, 1, 0], m[:, 1, 1], m[:, 1, 2], m[:, 1, 3] = st, ct * ca, -ct * sa, a * st
+    m[:, 2, 1], m[:, 2, 2], m[:, 2, 3] = sa, ca, d
+    m[:, 3, 3] = 1.0
+    return m
+
+
+def wam_dh_forward(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Grasp frames ``(N, 4, 4)`` in DH frame 0 of configurations ``q (N, 7)``."""
+    q = np.atleast_2d(q)
+    m = np.broadcast_to(np.eye(4), (q.shape[0], 4, 4)).copy()
+    for i, (a, alpha, d) in enumerate(WAM_DH):
+        m = m @ _dh(q[:, i], a, alpha, d)
+    m[:, :3, 3] += m[:, :3, 2] * WAM_GRASP_OFFSET
+    return m
+
+
+def _wrap_variants(q: NDArray[np.float64], limits: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Every ``q`` with joints shifted by multiples of 2 pi that lands within the limits.
+
+    Angles are first wrapped to [-pi, pi); only joints whose range reaches beyond that (the
+    WAM's J5) get shifted copies.
+    """
+    variants = [(q + np.pi) % (2 * np.pi) - np.pi]
+    for j in np.flatnonzero((limits[:, 0] < -np.pi) | (limits[:, 1] >= np.pi)):
+        shifted = []
+        for v in variants:
+            for s in (-2 * np.pi, 2 * np.pi):
+                w = v.copy()
+                w[:, j] += s
+                shifted.append(w)
+        variants += shifted
+    cand = np.concatenate(variants)
+    return cand[np.all((cand >= limits[:, 0]) & (cand <= limits[:, 1]), axis=1)]
+
+
+def wam_ik_candidates(
+    position: NDArray[np.float64], rotation: NDArray[np.float64], q3: NDArray[np.float64], limits: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """All in-limit closed-form solutions ``(M, 7)`` reaching a grasp pose in DH frame 0.
+
+    Args:
+        position: ``(3,)`` grasp point in DH frame 0 (the shoulder).
+        rotation: ``(3, 3)`` grasp frame orientation in DH frame 0.
+        q3: ``(S,)`` sampled values of the redundant joint J3.
+        limits: ``(7, 2)`` joint limits.
+    """
+    w = position - _TOOL * rotation[:, 2]
+    d = (w @ w - _K0) / np.hypot(_P, _Q)
+    if abs(d) > 1.0:
+        return np.empty((0, 7))
+    phi = np.arctan2(_Q, _P)
+    base = np.arcsin(d)
+    q4s = np.array([base - phi, np.pi - base - phi])
+    rows = []
+    for q4 in q4s:
+        ux0 = _A - _A * np.cos(q4) + _B * np.sin(q4)
+        uz = _L + _A * np.sin(q4) + _B * np.cos(q4)
+        ux, uy = ux0 * np.cos(q3), ux0 * np.sin(q3)
+        rho = np.hypot(ux, uz)
+        cos2 = w[2] / rho
+        ok = np.abs(cos2) <= 1.0
+        psi = np.arctan2(ux, uz)
+        for sign in (1.0, -1.0):
+            q2 = sign * np.arccos(np.clip(cos2, -1.0, 1.0)) - psi
+            a = np.cos(q2) * ux + np.sin(q2) * uz
+            q1 = np.arctan2(w[1], w[0]) - np.arctan2(uy, a)
+            sel = ok & (np.hypot(a, uy) > 1e-9)
+            n = int(sel.sum())
+            if n == 0:
+                continue
+            head = np.column_stack([q1[sel], q2[sel], q3[sel], np.full(n, q4)])
+            m = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+            for i in range(4):
+                m = m @ _dh(head[:, i], *WAM_DH[i])
+            wrist = np.swapaxes(m[:, :3, :3], 1, 2) @ rotation  # R_4^7 = Rz(q5) Ry(q6) Rz(q7)
+            c6 = np.clip(wrist[:, 2, 2], -1.0, 1.0)
+            for s6 in (1.0, -1.0):
+                q6 = s6 * np.arccos(c6)
+                sb = np.sin(q6)
+                good = np.abs(sb) > 1e-9
+                q5 = np.arctan2(wrist[:, 1, 2] * s6, wrist[:, 0, 2] * s6)
+                q7 = np.arctan2(wrist[:, 2, 1] * s6, -wrist[:, 2, 0] * s6)
+                rows.append(np.column_stack([head, q5, q6, q7])[good])
+    if not rows:
+        return np.empty((0, 7))
+    return _wrap_variants(np.concatenate(rows), limits)
+
+
+class WamAnalyticIk:
+    """Frame-by-frame closed-form IK of a :func:`clothfold.robot.models.wam_torso` robot.
+
+    Attributes:
+        samples: J3 values tried around the previous J3 (within what its speed limit allows
+            in one frame, ``local_span`` wide) plus ``global_samples`` over its whole range.
+    """
+
+    def __init__(self, robot: Robot, samples: int = 24, global_samples: int = 16, local_span: float = 0.05) -> None:
+        if robot.model.dh is None:
+            raise InvalidArgumentError("robot: the closed-form IK needs a WAM model (wam_torso)", "robot")
+        self.robot = robot
+        self.samples, self.global_samples, self.local_span = samples, global_samples, local_span
+        self._limits = robot.joint_limits
+        self._bases = [self._dh0_frame(side) for side in SIDES]
+        model = robot.model
+        self._arm_links = [
+            [
+                robot.link_names.index(link.name) - 1
+                for link in model.links
+                if link.shapes and model.groups[link.name] == s
+            ]
+            for s in SIDES
+        ]
+        self._pairs = robot._pairs
+
+    def _dh0_frame(self, side: str) -> NDArray[np.float64]:
+        """DH frame 0 (the shoulder) of ``side``'s arm in the world, from the model's fixed joints."""
+        model = self.robot.model
+        chain = []
+        link = f"{side}_base"
+        while link != model.root:
+            joint = next(j for j in model.joints if j.child == link)
+            chain.append(joint)
+            link = joint.parent
+        m = np.eye(4)
+        for joint in reversed(chain):
+            step = np.eye(4)
+            step[:3, :3], step[:3, 3] = rpy_to_matrix(joint.rpy), joint.xyz
+            m = m @ step
+        shoulder = np.eye(4)
+        shoulder[2, 3] = WAM_SHOULDER_HEIGHT
+        return m @ shoulder
+
+    def _collides(self, q: NDArray[np.float64], k: int) -> bool:
+        robot = self.robot
+        robot._set(q)
+        for link in self._arm_links[k]:
+            for point in pb.getClosestPoints(robot.body, robot.body, 0.0, link, physicsClientId=robot.client):
+                pair = (min(point[3], point[4]), max(point[3], point[4]))
+                if pair in self._pairs:
+                    return True
+        return False
+
+    def solve_frame(
+        self,
+        targets: NDArray[np.float64],
+        quats: NDArray[np.float64] | None,
+        previous: NDArray[np.float64],
+        first: bool = False,
+    ) -> NDArray[np.float64]:
+        """Both arms' joints for one frame: the collision-free solution closest to ``previous``.
+
+        With ``quats`` None (position only) each grip keeps its orientation from ``previous``.
+        An arm without any closed-form solution (out of reach) keeps its previous joints, so the
+        trajectory reports the target as unreachable.
+        """
+        q = previous.copy()
+        for k, side in enumerate(SIDES):
+            arm = self.robot.arm_slice(side)
+            base = self._bases[k]
+            if quats is None:
+                rot_world = quat_to_matrix(self.robot.grip_poses(q)[k, 3:])
+            else:
+                rot_world = quat_to_matrix(quats[k])
+            pos = base[:3, :3].T @ (targets[k] - base[:3, 3])
+            rot = base[:3, :3].T @ rot_world
+            lo3, hi3 = self._limits[arm][2]
+            centre = previous[arm][2]
+            local = centre + np.linspace(-self.local_span, self.local_span, self.samples)
+            grid = np.linspace(lo3, hi3, self.global_samples if not first else 4 * self.global_samples)
+            q3 = np.clip(np.concatenate([local, grid]), lo3, hi3)
+            cand = wam_ik_candidates(pos, rot, q3, self._limits[arm])
+            if len(cand) == 0:
+                continue
+            order = np.argsort(np.linalg.norm(cand - previous[arm], axis=1))
+            chosen = cand[order[0]]
+            for idx in order[:8]:
+                trial = q.copy()
+                trial[arm] = cand[idx]
+                if not self._collides(trial, k):
+                    chosen = cand[idx]
+                    break
+            q[arm] = chosen
+        return q

@@ -1,0 +1,224 @@
+"""Inverse kinematics, trajectories, collisions and collision bodies of the two robots."""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as pb
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from clothfold.bodies import CollisionBody
+from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
+from clothfold.robot import Robot, baxter, wam_torso
+from clothfold.robot._geometry import quat_to_matrix
+from clothfold.robot.trajectory import JointTrajectory, solve_trajectory
+
+MODELS = {"wam": wam_torso, "baxter": baxter}
+
+
+@pytest.fixture(scope="module", params=sorted(MODELS))
+def robot(request: pytest.FixtureRequest):
+    with Robot(MODELS[request.param]()) as r:
+        yield r
+
+
+def smooth_joint_path(robot: Robot, rng: np.random.Generator, frames: int, duration: float) -> np.ndarray:
+    """A smooth in-limit joint path whose speeds stay below half the limits."""
+    lo, hi = robot.joint_limits.T
+    centre = robot.neutral + rng.uniform(-0.3, 0.3, 14)
+    t = np.linspace(0.0, duration, frames)[:, None]
+    amp = rng.uniform(0.1, 0.4, 14)
+    omega = np.minimum(2 * np.pi / duration, 0.5 * robot.velocity_limits / amp)
+    q = centre + amp * np.sin(omega * t + rng.uniform(0, 2 * np.pi, 14))
+    return np.clip(q, lo + 0.05, hi - 0.05)
+
+
+def test_random_reachable_targets_are_reached_from_the_neutral_seed(robot: Robot) -> None:
+    rng = np.random.default_rng(7)
+    lo, hi = robot.joint_limits.T
+    errors = []
+    for _ in range(100):
+        q_true = robot.random_configuration(rng)
+        q, err = robot.inverse(robot.forward(q_true), None, rng=rng)
+        assert np.all(q >= lo) and np.all(q <= hi)
+        np.testing.assert_allclose(robot.forward(q), robot.forward(q), atol=0)
+        assert np.all(np.abs(np.linalg.norm(robot.forward(q) - robot.forward(q_true), axis=1) - err) < 1e-9)
+        errors.extend(err)
+    assert np.mean(np.array(errors) <= 1e-3) >= 0.99
+
+
+def test_smooth_paths_are_tracked_within_limits_and_speeds(robot: Robot) -> None:
+    rng = np.random.default_rng(3)
+    times = np.linspace(0.0, 2.0, 241)
+    q_path = smooth_joint_path(robot, rng, len(times), 2.0)
+    targets = np.array([robot.forward(q) for q in q_path])
+    result = solve_trajectory(robot, targets, times, orientation=None, seed=q_path[0])
+    assert isinstance(result, JointTrajectory)
+    assert result.q.shape == (241, 14) and result.link_poses.shape == (241, len(robot.link_names), 7)
+    assert np.mean(result.error <= 1e-3) >= 0.99
+    lo, hi = robot.joint_limits.T
+    assert np.all(result.q >= lo) and np.all(result.q <= hi)
+    steps = np.abs(np.diff(result.q, axis=0))
+    assert np.all(steps <= robot.velocity_limits * np.diff(times)[:, None] * (1 + 1e-9))
+    # achieved is the forward kinematics of q, and error is measured from it
+    for t in (0, 100, 240):
+        np.testing.assert_allclose(result.achieved[t], robot.forward(result.q[t]), atol=1e-12)
+    np.testing.assert_allclose(result.error, np.linalg.norm(result.achieved - targets, axis=2))
+    assert np.array_equal(result.reachable, result.error <= robot.ik.tolerance)
+
+
+def test_wam_follows_a_path_with_the_pinch_pointing_down() -> None:
+    with Robot(wam_torso()) as robot:
+        times = np.linspace(0.0, 1.0, 121)
+        start = np.array([[0.55, 0.3, 1.0], [0.55, -0.3, 1.0]])
+        swing = np.stack([0.15 * np.sin(np.pi * times), 0 * times, -0.2 * np.sin(np.pi * times / 2)], -1)
+        result = solve_trajectory(robot, start + swing[:, None], times)
+        assert result.reachable.all(), result.report()
+        assert result.orientation_error.max() < robot.ik.angle_tolerance
+        # the grip z axis points down, its x axis along +y
+        poses = result.link_poses[:, robot.link_names.index("left_grip")]
+        rot = quat_to_matrix(poses[:, 3:])
+        np.testing.assert_allclose(rot[:, :, 2], np.tile([0, 0, -1.0], (121, 1)), atol=2e-2)
+        np.testing.assert_allclose(rot[:, :, 0], np.tile([0, 1.0, 0], (121, 1)), atol=2e-2)
+
+
+def test_far_targets_are_reported_not_returned_as_reached() -> None:
+    with Robot(wam_torso()) as robot:
+        times = np.linspace(0.0, 1.0, 11)
+        targets = np.tile([[0.5, 0.3, 1.2], [0.5, -0.3, 1.2]], (11, 1, 1))
+        targets[5:, 0] = [5.0, 0.3, 1.2]  # the left hand's target leaves the workspace
+        result = solve_trajectory(robot, targets, times, orientation=None)
+        assert result.reachable[:5].all()
+        assert not result.reachable[5:, 0].any() and result.reachable[:, 1].all()
+        assert np.all(result.error[5:, 0] > 3.0)
+        assert "left: 6/11 frames unreachable" in result.report()
+
+
+def test_velocity_limits_slow_a_jump_and_say_so() -> None:
+    with Robot(wam_torso()) as robot:
+        times = np.linspace(0.0, 1.0, 121)
+        targets = np.tile([[0.5, 0.3, 1.1], [0.5, -0.3, 1.1]], (121, 1, 1))
+        targets[30:, 0] = [0.3, 0.6, 1.5]  # an instantaneous 0.55 m jump of the left target
+        result = solve_trajectory(robot, targets, times, orientation=None)
+        assert result.slowed[30, 0] and not result.slowed[:, 1].any()
+        assert result.speed_ratio[30, 0] > 1.0
+        steps = np.abs(np.diff(result.q, axis=0))
+        assert np.all(steps <= robot.velocity_limits * np.diff(times)[:, None] * (1 + 1e-9))
+        assert not result.reachable[30, 0] and result.reachable[-1, 0]  # it lags, then catches up
+
+
+def test_collisions_between_arms_and_with_the_torso_are_found() -> None:
+    with Robot(wam_torso()) as robot:
+        assert robot.collisions(robot.neutral) == []
+        q = np.zeros(14)
+        q[0], q[7] = -np.pi / 2, np.pi / 2  # each arm's bending plane turned towards the other arm
+        q[1], q[8] = 0.6, 0.6  # both lean inward: the elbows meet between the bases
+        hits = robot.collisions(q)
+        names = {(c.link_a, c.link_b) for c in hits}
+        assert any(a.startswith("left") and b.startswith("right") for a, b in names), names
+        assert all(c.distance <= 0.0 for c in hits)
+        q = np.zeros(14)
+        q[0], q[1], q[3] = -np.pi / 2, 1.6, 1.5  # left upper arm level over the pedestal, forearm down into it
+        assert any("torso" in (c.link_a, c.link_b) for c in robot.collisions(q))
+    with Robot(baxter()) as robot:
+        assert robot.collisions(robot.neutral) == []
+
+
+def test_collision_bodies_follow_the_links_as_pybullet_places_the_shapes(robot: Robot) -> None:
+    rng = np.random.default_rng(11)
+    qs = np.array([robot.random_configuration(rng) for _ in range(4)])
+    poses = robot.link_poses(qs)
+    bodies = robot.collision_bodies(poses)
+    assert all(isinstance(b, CollisionBody) and b.poses.shape == (4, 7) for b in bodies)
+    assert len(bodies) == sum(len(link.shapes) for link in robot.model.links)
+    by_link: dict[str, list[CollisionBody]] = {}
+    for b in bodies:
+        by_link.setdefault(b.name.split("#")[0], []).append(b)
+    for t, q in enumerate(qs):
+        robot.link_poses(q)
+        for i, name in enumerate(robot.link_names):
+            rows = pb.getCollisionShapeData(robot.body, i - 1, physicsClientId=robot.client)
+            assert len(rows) == len(by_link.get(name, []))
+            if i == 0:
+                pos, orn = pb.getBasePositionAndOrientation(robot.body, physicsClientId=robot.client)
+            else:
+                state = pb.getLinkState(robot.body, i - 1, computeForwardKinematics=1, physicsClientId=robot.client)
+                pos, orn = state[0], state[1]  # the centre-of-mass frame, to which shape data refer
+            for row, body in zip(rows, by_link.get(name, []), strict=True):
+                world_pos, world_orn = pb.multiplyTransforms(pos, orn, row[5], row[6])
+                np.testing.assert_allclose(body.poses[t, :3], world_pos, atol=1e-6)
+                assert abs(abs(np.dot(body.poses[t, 3:], world_orn)) - 1.0) < 1e-6
+    assert all(b.poses.shape == (1, 7) for b in robot.collision_bodies(poses[0]))
+
+
+def test_trajectory_input_errors_name_the_argument(robot: Robot) -> None:
+    good = np.tile(robot.forward(robot.neutral), (5, 1, 1))
+    times = np.linspace(0.0, 0.1, 5)
+    cases = [
+        (ShapeError, "targets", np.zeros((5, 3)), times, {}),
+        (ShapeError, "targets", np.zeros((0, 2, 3)), np.zeros(0), {}),
+        (NonFiniteError, "targets", np.where(np.arange(5)[:, None, None] == 2, np.nan, good), times, {}),
+        (ShapeError, "times", good, times[:4], {}),
+        (InvalidArgumentError, "times", good, np.array([0.0, 0.1, 0.1, 0.2, 0.3]), {}),
+        (InvalidArgumentError, "times", good, times[::-1], {}),
+        (NonFiniteError, "times", good, np.array([0, 0.1, np.inf, 0.3, 0.4]), {}),
+        (InvalidArgumentError, "orientation", good, times, {"orientation": "up"}),
+        (ShapeError, "orientation", good, times, {"orientation": np.ones(3)}),
+        (InvalidArgumentError, "orientation", good, times, {"orientation": np.zeros(4)}),
+        (InvalidArgumentError, "method", good, times, {"method": "magic"}),
+        (InvalidArgumentError, "collision_margin", good, times, {"collision_margin": -1.0}),
+    ]
+    for cls, argument, targets, ts, kwargs in cases:
+        with pytest.raises(cls) as info:
+            solve_trajectory(robot, targets, ts, **kwargs)
+        assert info.value.argument == argument, (argument, info.value)
+        assert argument in str(info.value)
+    with pytest.raises(ShapeError):
+        robot.inverse(np.zeros(3))
+    with pytest.raises(NonFiniteError):
+        robot.inverse(np.full((2, 3), np.nan))
+    with pytest.raises(ShapeError):
+        robot.collision_bodies(np.zeros((3, 4, 7)))
+
+
+def test_same_inputs_give_the_same_numbers_bit_for_bit() -> None:
+    with Robot(wam_torso()) as a, Robot(wam_torso()) as b:
+        times = np.linspace(0.0, 0.5, 31)
+        targets = a.forward(a.neutral) + 0.1 * np.sin(4 * times)[:, None, None]
+        ra = solve_trajectory(a, targets, times, orientation=None)
+        rb = solve_trajectory(b, targets, times, orientation=None)
+        assert np.array_equal(ra.q, rb.q) and np.array_equal(ra.link_poses, rb.link_poses)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2**32 - 1))
+def test_property_ik_of_a_forward_kinematics_target_reaches_it(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    with Robot(wam_torso()) as robot:
+        q_true = robot.random_configuration(rng)
+        target = robot.forward(q_true)
+        q, err = robot.inverse(target, None, rng=rng)
+        lo, hi = robot.joint_limits.T
+        assert np.all(q >= lo) and np.all(q <= hi)
+        assert np.all(np.abs(np.linalg.norm(robot.forward(q) - target, axis=1) - err) < 1e-9)
+        # never claims more than it reached: the reported error is the real one
+        assert err.shape == (2,)
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    shift=st.tuples(*[st.floats(-0.1, 0.1)] * 3),
+    frames=st.integers(2, 20),
+)
+def test_property_trajectory_stays_in_limits_and_under_speed(shift: tuple[float, float, float], frames: int) -> None:
+    with Robot(baxter()) as robot:
+        times = np.linspace(0.0, 0.02 * frames, frames)
+        start = robot.forward(robot.neutral)
+        targets = start + np.linspace(0, 1, frames)[:, None, None] * np.array(shift)
+        result = solve_trajectory(robot, targets, times, orientation=None, check_collisions=False)
+        lo, hi = robot.joint_limits.T
+        assert np.all(result.q >= lo) and np.all(result.q <= hi)
+        steps = np.abs(np.diff(result.q, axis=0))
+        assert np.all(steps <= robot.velocity_limits * np.diff(times)[:, None] * (1 + 1e-9))
+        assert np.array_equal(result.reachable, result.error <= robot.ik.tolerance)

@@ -29,8 +29,8 @@ def swing_path(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     """Both hands swing forward and down and back, as when laying a towel (a smooth path)."""
     times = np.linspace(0.0, DURATION, FRAMES)
     phase = 2 * np.pi * times / DURATION
-    start = np.array([[0.45, 0.3, 1.25], [0.45, -0.3, 1.25]])
-    offset = np.stack([0.2 * np.sin(phase), 0.03 * np.sin(2 * phase), -0.25 * (1 - np.cos(phase))], -1)
+    start = np.array([[0.6, 0.3, 1.3], [0.6, -0.3, 1.3]])
+    offset = np.stack([0.2 * np.sin(phase), 0.03 * np.sin(2 * phase), -0.15 * (1 - np.cos(phase))], -1)
     return start + offset[:, None, :], times
 
 

@@ -24,14 +24,21 @@ def robot(request: pytest.FixtureRequest):
 
 
 def smooth_joint_path(robot: Robot, rng: np.random.Generator, frames: int, duration: float) -> np.ndarray:
-    """A smooth in-limit joint path whose speeds stay below half the limits."""
+    """A smooth in-limit joint path whose speeds stay below half the limits.
+
+    Paths that pass within 0.2 rad of the wrist singularity (the sixth joint of either arm at
+    0, where the fifth and seventh align) are redrawn: there the IK is ill-conditioned and
+    loses accuracy, a known limit reported by the trajectory (see the README section).
+    """
     lo, hi = robot.joint_limits.T
-    centre = robot.neutral + rng.uniform(-0.3, 0.3, 14)
     t = np.linspace(0.0, duration, frames)[:, None]
-    amp = rng.uniform(0.1, 0.4, 14)
-    omega = np.minimum(2 * np.pi / duration, 0.5 * robot.velocity_limits / amp)
-    q = centre + amp * np.sin(omega * t + rng.uniform(0, 2 * np.pi, 14))
-    return np.clip(q, lo + 0.05, hi - 0.05)
+    while True:
+        centre = robot.neutral + rng.uniform(-0.3, 0.3, 14)
+        amp = rng.uniform(0.1, 0.4, 14)
+        omega = np.minimum(2 * np.pi / duration, 0.5 * robot.velocity_limits / amp)
+        q = np.clip(centre + amp * np.sin(omega * t + rng.uniform(0, 2 * np.pi, 14)), lo + 0.05, hi - 0.05)
+        if np.min(np.abs(np.sin(q[:, [5, 12]]))) > np.sin(0.2):
+            return q
 
 
 def test_random_reachable_targets_are_reached_from_the_neutral_seed(robot: Robot) -> None:
@@ -222,3 +229,72 @@ def test_property_trajectory_stays_in_limits_and_under_speed(shift: tuple[float,
         steps = np.abs(np.diff(result.q, axis=0))
         assert np.all(steps <= robot.velocity_limits * np.diff(times)[:, None] * (1 + 1e-9))
         assert np.array_equal(result.reachable, result.error <= robot.ik.tolerance)
+
+
+def test_closed_form_wam_ik_recovers_every_configuration_exactly() -> None:
+    from clothfold.robot.models import WAM_LIMITS
+    from clothfold.robot.wam_ik import wam_dh_forward, wam_ik_candidates
+    from urdf_numpy import dh_standard
+
+    rng = np.random.default_rng(5)
+    limits = np.array(WAM_LIMITS)
+    for _ in range(300):
+        q = rng.uniform(limits[:, 0], limits[:, 1])
+        frame = wam_dh_forward(q[None])[0]
+        # independent check of the forward map itself: the plain DH product and the grasp offset
+        ref = np.eye(4)
+        for theta, (a, alpha, d) in zip(q, [(0, -np.pi / 2, 0), (0, np.pi / 2, 0), (0.045, -np.pi / 2, 0.55),
+                                            (-0.045, np.pi / 2, 0), (0, -np.pi / 2, 0.3), (0, np.pi / 2, 0),
+                                            (0, 0, 0.06)], strict=True):  # fmt: skip
+            ref = ref @ dh_standard(theta, a, alpha, d)
+        ref[:3, 3] += 0.12 * ref[:3, 2]
+        np.testing.assert_allclose(frame, ref, atol=1e-12)
+        cand = wam_ik_candidates(frame[:3, 3], frame[:3, :3], np.array([q[2], q[2] + 0.1]), limits)
+        assert len(cand) > 0
+        assert np.min(np.abs(cand - q).max(axis=1)) < 1e-8  # the true configuration is among them
+        assert np.all((cand >= limits[:, 0]) & (cand <= limits[:, 1]))
+        np.testing.assert_allclose(wam_dh_forward(cand), np.broadcast_to(frame, (len(cand), 4, 4)), atol=1e-9)
+
+
+def test_closed_form_trajectory_tracks_a_smooth_path_and_is_checked_by_pybullet() -> None:
+    with Robot(wam_torso()) as robot:
+        rng = np.random.default_rng(9)
+        times = np.linspace(0.0, 2.0, 241)
+        q_path = smooth_joint_path(robot, rng, len(times), 2.0)
+        poses = np.array([robot.grip_poses(q) for q in q_path])
+        result = solve_trajectory(robot, poses[:, :, :3], times, orientation=poses[:, :, 3:], method="analytic")
+        assert result.method == "analytic"
+        assert np.mean(result.reachable) >= 0.99, result.report()
+        lo, hi = robot.joint_limits.T
+        assert np.all(result.q >= lo) and np.all(result.q <= hi)
+        steps = np.abs(np.diff(result.q, axis=0))
+        assert np.all(steps <= robot.velocity_limits * np.diff(times)[:, None] * (1 + 1e-9))
+        for t in (0, 120, 240):
+            np.testing.assert_allclose(result.achieved[t], robot.forward(result.q[t]), atol=1e-12)
+        with pytest.raises(InvalidArgumentError) as info:
+            solve_trajectory(robot, poses[:, :, :3], times, orientation=None, method="analytic")
+        assert info.value.argument == "orientation"
+
+
+def test_closed_form_collision_test_agrees_with_the_collision_report() -> None:
+    from clothfold.robot.wam_ik import WamAnalyticIk
+
+    with Robot(wam_torso()) as robot:
+        ik = WamAnalyticIk(robot)
+        rng = np.random.default_rng(13)
+        hits = 0
+        for _ in range(60):
+            q = robot.random_configuration(rng)
+            report = robot.collisions(q)
+            left = any(c.link_a.startswith("left") or c.link_b.startswith("left") for c in report)
+            assert ik._collides(q, 0) == left
+            hits += left
+        assert hits > 0  # the random poses include some collisions
+
+
+def test_closed_form_ik_needs_a_wam() -> None:
+    with Robot(baxter()) as robot:
+        targets = np.tile(robot.forward(robot.neutral), (3, 1, 1))
+        with pytest.raises(InvalidArgumentError) as info:
+            solve_trajectory(robot, targets, np.arange(3.0), method="analytic")
+        assert info.value.argument == "robot"

@@ -135,7 +135,8 @@ def solve_trajectory(
             towel edge, see :data:`clothfold.robot.DOWN`), quaternions ``(4,)``, ``(2, 4)`` or
             ``(T, 2, 4)``, or ``None`` to solve for position only.
         method: ``"numerical"`` (PyBullet IK tracking the previous frame) or ``"analytic"``
-            (closed-form six-joint WAM IK with J3 sampled; WAM models only).
+            (closed-form six-joint WAM IK with J3 sampled; WAM models only, and it needs an
+            orientation: it solves full grip poses).
         seed: ``(14,)`` configuration to start the first frame from (default the neutral
             pose, with random restarts when it fails). The first frame is not velocity-limited:
             the robot is assumed to move there beforehand.
@@ -162,19 +163,25 @@ def solve_trajectory(
     if method == "analytic":
         from clothfold.robot.wam_ik import WamAnalyticIk
 
+        if quats is None:
+            raise InvalidArgumentError(
+                "orientation: the closed-form WAM IK solves full grip poses; give an orientation "
+                "or use method='numerical' for position-only targets",
+                "orientation",
+            )
         solver = WamAnalyticIk(robot)
 
     q = np.empty((n, 14))
     slowed = np.zeros((n, 2), dtype=bool)
     ratio = np.zeros((n, 2))
     frame_q, _ = robot.inverse(pts[0], None if quats is None else quats[0], seed, rng)
-    if solver is not None:
-        frame_q = solver.solve_frame(pts[0], None if quats is None else quats[0], frame_q, first=True)
+    if solver is not None and quats is not None:
+        frame_q = solver.solve_frame(pts[0], quats[0], frame_q, first=True)
     q[0] = frame_q
     for t in range(1, n):
         prev = q[t - 1]
-        if solver is not None:
-            cand = solver.solve_frame(pts[t], None if quats is None else quats[t], prev)
+        if solver is not None and quats is not None:
+            cand = solver.solve_frame(pts[t], quats[t], prev, dt=ts[t] - ts[t - 1])
         else:
             cand = prev.copy()
             for k, side in enumerate(SIDES):

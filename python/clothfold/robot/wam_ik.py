@@ -90,58 +90,80 @@ def wam_ik_candidates(
     d = (w @ w - _K0) / np.hypot(_P, _Q)
     if abs(d) > 1.0:
         return np.empty((0, 7))
-    phi = np.arctan2(_Q, _P)
-    base = np.arcsin(d)
-    q4s = np.array([base - phi, np.pi - base - phi])
-    rows = []
-    for q4 in q4s:
-        ux0 = _A - _A * np.cos(q4) + _B * np.sin(q4)
-        uz = _L + _A * np.sin(q4) + _B * np.cos(q4)
-        ux, uy = ux0 * np.cos(q3), ux0 * np.sin(q3)
-        rho = np.hypot(ux, uz)
-        cos2 = w[2] / rho
-        ok = np.abs(cos2) <= 1.0
-        psi = np.arctan2(ux, uz)
-        for sign in (1.0, -1.0):
-            q2 = sign * np.arccos(np.clip(cos2, -1.0, 1.0)) - psi
-            a = np.cos(q2) * ux + np.sin(q2) * uz
-            q1 = np.arctan2(w[1], w[0]) - np.arctan2(uy, a)
-            sel = ok & (np.hypot(a, uy) > 1e-9)
-            n = int(sel.sum())
-            if n == 0:
-                continue
-            head = np.column_stack([q1[sel], q2[sel], q3[sel], np.full(n, q4)])
-            m = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
-            for i in range(4):
-                m = m @ _dh(head[:, i], *WAM_DH[i])
-            wrist = np.swapaxes(m[:, :3, :3], 1, 2) @ rotation  # R_4^7 = Rz(q5) Ry(q6) Rz(q7)
-            c6 = np.clip(wrist[:, 2, 2], -1.0, 1.0)
-            for s6 in (1.0, -1.0):
-                q6 = s6 * np.arccos(c6)
-                sb = np.sin(q6)
-                good = np.abs(sb) > 1e-9
-                q5 = np.arctan2(wrist[:, 1, 2] * s6, wrist[:, 0, 2] * s6)
-                q7 = np.arctan2(wrist[:, 2, 1] * s6, -wrist[:, 2, 0] * s6)
-                rows.append(np.column_stack([head, q5, q6, q7])[good])
-    if not rows:
+    phi, base = np.arctan2(_Q, _P), np.arcsin(d)
+    # Every branch at once: rows are (q4 root) x (q2 root) x (q3 sample).
+    s = q3.shape[0]
+    q4 = np.repeat(np.array([base - phi, np.pi - base - phi, base - phi, np.pi - base - phi]), s)
+    sign2 = np.repeat(np.array([1.0, 1.0, -1.0, -1.0]), s)
+    q3 = np.tile(q3, 4)
+    ux0 = _A - _A * np.cos(q4) + _B * np.sin(q4)
+    uz = _L + _A * np.sin(q4) + _B * np.cos(q4)
+    ux, uy = ux0 * np.cos(q3), ux0 * np.sin(q3)
+    cos2 = w[2] / np.hypot(ux, uz)
+    q2 = sign2 * np.arccos(np.clip(cos2, -1.0, 1.0)) - np.arctan2(ux, uz)
+    a = np.cos(q2) * ux + np.sin(q2) * uz
+    q1 = np.arctan2(w[1], w[0]) - np.arctan2(uy, a)
+    sel = (np.abs(cos2) <= 1.0) & (np.hypot(a, uy) > 1e-9)
+    head = np.column_stack([q1, q2, q3, q4])[sel]
+    if head.shape[0] == 0:
         return np.empty((0, 7))
-    return _wrap_variants(np.concatenate(rows), limits)
+    # R_0^4 = Rz(q1) Ry(q2) Rz(q3) Ry(q4); the wrist rotation R_4^7 = Rz(q5) Ry(q6) Rz(q7) (ZYZ).
+    r04 = _rz(head[:, 0]) @ _ry(head[:, 1]) @ _rz(head[:, 2]) @ _ry(head[:, 3])
+    wrist = np.swapaxes(r04, 1, 2) @ rotation
+    c6 = np.clip(wrist[:, 2, 2], -1.0, 1.0)
+    head = np.concatenate([head, head])
+    wrist = np.concatenate([wrist, wrist])
+    s6 = np.repeat(np.array([1.0, -1.0]), c6.shape[0])
+    q6 = s6 * np.arccos(np.concatenate([c6, c6]))
+    q5 = np.arctan2(wrist[:, 1, 2] * s6, wrist[:, 0, 2] * s6)
+    q7 = np.arctan2(wrist[:, 2, 1] * s6, -wrist[:, 2, 0] * s6)
+    good = np.abs(np.sin(q6)) > 1e-9
+    return _wrap_variants(np.column_stack([head, q5, q6, q7])[good], limits)
+
+
+def _rz(t: NDArray[np.float64]) -> NDArray[np.float64]:
+    c, s = np.cos(t), np.sin(t)
+    m = np.zeros((t.shape[0], 3, 3))
+    m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1], m[:, 2, 2] = c, -s, s, c, 1.0
+    return m
+
+
+def _ry(t: NDArray[np.float64]) -> NDArray[np.float64]:
+    c, s = np.cos(t), np.sin(t)
+    m = np.zeros((t.shape[0], 3, 3))
+    m[:, 0, 0], m[:, 0, 2], m[:, 2, 0], m[:, 2, 2], m[:, 1, 1] = c, s, -s, c, 1.0
+    return m
 
 
 class WamAnalyticIk:
     """Frame-by-frame closed-form IK of a :func:`clothfold.robot.models.wam_torso` robot.
 
     Attributes:
-        samples: J3 values tried around the previous J3 (within what its speed limit allows
-            in one frame, ``local_span`` wide) plus ``global_samples`` over its whole range.
+        samples: J3 values tried within ``local_span`` of the previous J3, plus
+            ``global_samples`` over its whole range.
+        singular_margin, singular_weight: the wrist-singularity penalty: candidates with
+            ``|sin q6| < singular_margin`` cost up to ``singular_weight`` more (a step ten
+            percent over the speed limit costs 1).
     """
 
-    def __init__(self, robot: Robot, samples: int = 24, global_samples: int = 16, local_span: float = 0.05) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        samples: int = 24,
+        global_samples: int = 16,
+        local_span: float = 0.025,
+        singular_margin: float = 0.3,
+        singular_weight: float = 1.0,
+        limit_margin: float = 0.3,
+    ) -> None:
         if robot.model.dh is None:
             raise InvalidArgumentError("robot: the closed-form IK needs a WAM model (wam_torso)", "robot")
         self.robot = robot
         self.samples, self.global_samples, self.local_span = samples, global_samples, local_span
+        self.singular_margin, self.singular_weight = singular_margin, singular_weight
+        self.limit_margin = limit_margin
         self._limits = robot.joint_limits
+        self._velocity = robot.velocity_limits
         self._bases = [self._dh0_frame(side) for side in SIDES]
         model = robot.model
         self._arm_links = [
@@ -172,6 +194,23 @@ class WamAnalyticIk:
         shoulder[2, 3] = WAM_SHOULDER_HEIGHT
         return m @ shoulder
 
+    def _cost(self, cand: NDArray[np.float64], previous: NDArray[np.float64] | None, dt: float) -> NDArray[np.float64]:
+        """The cost of moving from ``previous`` to each candidate in ``dt``.
+
+        ``ratio`` is the largest joint step over what the speed limit allows: steps beyond the
+        limit cost ten times their excess; among the allowed ones the candidate farthest from
+        the wrist singularity (J6 = 0, where J5 and J7 align and would have to spin fast) wins,
+        up to ``singular_margin``, then the smallest step.
+        """
+        near = np.maximum(0.0, self.singular_margin - np.abs(np.sin(cand[:, 5]))) / self.singular_margin
+        room = np.minimum(cand - self._limits[:7, 0], self._limits[:7, 1] - cand).min(axis=1)
+        cramped = np.maximum(0.0, self.limit_margin - room) / self.limit_margin
+        cost = self.singular_weight * near + self.singular_weight * cramped
+        if previous is None:
+            return cost
+        ratio = np.max(np.abs(cand - previous) / (self._velocity[:7] * dt), axis=1)
+        return cost + 10.0 * np.maximum(0.0, ratio - 1.0) + 0.01 * ratio
+
     def _collides(self, q: NDArray[np.float64], k: int) -> bool:
         robot = self.robot
         robot._set(q)
@@ -185,24 +224,22 @@ class WamAnalyticIk:
     def solve_frame(
         self,
         targets: NDArray[np.float64],
-        quats: NDArray[np.float64] | None,
+        quats: NDArray[np.float64],
         previous: NDArray[np.float64],
         first: bool = False,
+        dt: float = 1.0 / 120.0,
     ) -> NDArray[np.float64]:
         """Both arms' joints for one frame: the collision-free solution closest to ``previous``.
 
-        With ``quats`` None (position only) each grip keeps its orientation from ``previous``.
-        An arm without any closed-form solution (out of reach) keeps its previous joints, so the
-        trajectory reports the target as unreachable.
+        ``targets`` ``(2, 3)`` and ``quats`` ``(2, 4)`` are the grip poses in the world.
+        An arm without any in-limit closed-form solution (out of reach) takes the numerical
+        solver's best effort from ``previous``; the trajectory then reports the remaining error.
         """
         q = previous.copy()
         for k, side in enumerate(SIDES):
             arm = self.robot.arm_slice(side)
             base = self._bases[k]
-            if quats is None:
-                rot_world = quat_to_matrix(self.robot.grip_poses(q)[k, 3:])
-            else:
-                rot_world = quat_to_matrix(quats[k])
+            rot_world = quat_to_matrix(quats[k])
             pos = base[:3, :3].T @ (targets[k] - base[:3, 3])
             rot = base[:3, :3].T @ rot_world
             lo3, hi3 = self._limits[arm][2]
@@ -212,8 +249,11 @@ class WamAnalyticIk:
             q3 = np.clip(np.concatenate([local, grid]), lo3, hi3)
             cand = wam_ik_candidates(pos, rot, q3, self._limits[arm])
             if len(cand) == 0:
+                # Out of the closed form's reach (or limits): the numerical solver's best effort,
+                # so the arm still stretches towards the target; the trajectory reports the error.
+                q[arm] = self.robot.solve_arm(side, targets[k], quats[k], q)[0][arm]
                 continue
-            order = np.argsort(np.linalg.norm(cand - previous[arm], axis=1))
+            order = np.argsort(self._cost(cand, None if first else previous[arm], dt))
             chosen = cand[order[0]]
             for idx in order[:8]:
                 trial = q.copy()

@@ -286,7 +286,8 @@ def test_closed_form_collision_test_agrees_with_the_collision_report() -> None:
         for _ in range(60):
             q = robot.random_configuration(rng)
             report = robot.collisions(q)
-            left = any(c.link_a.startswith("left") or c.link_b.startswith("left") for c in report)
+            moving_left = {n for n in robot.moving_links if n.startswith("left")}
+            left = any(c.link_a in moving_left or c.link_b in moving_left for c in report)
             assert ik._collides(q, 0) == left
             hits += left
         assert hits > 0  # the random poses include some collisions
@@ -298,3 +299,32 @@ def test_closed_form_ik_needs_a_wam() -> None:
         with pytest.raises(InvalidArgumentError) as info:
             solve_trajectory(robot, targets, np.arange(3.0), method="analytic")
         assert info.value.argument == "robot"
+
+
+def test_fast_quaternion_angle_matches_scipy() -> None:
+    from scipy.spatial.transform import Rotation
+
+    from clothfold.robot._geometry import quat_angle
+    from clothfold.robot.kinematics import _angle_between
+
+    rng = np.random.default_rng(17)
+    for _ in range(200):
+        a, b = Rotation.random(2, random_state=rng)
+        ref = (a.inv() * b).magnitude()
+        assert _angle_between(a.as_quat(), b.as_quat()) == pytest.approx(ref, abs=1e-9)
+        assert float(quat_angle(a.as_quat(), b.as_quat())) == pytest.approx(ref, abs=1e-9)
+
+
+def test_a_path_that_crosses_the_hands_reports_arm_arm_collisions() -> None:
+    with Robot(wam_torso()) as robot:
+        times = np.linspace(0.0, 2.0, 121)
+        s = np.linspace(0.0, 1.0, 121)[:, None]
+        left = np.array([0.5, 0.3, 1.1]) + s * [0.0, -0.4, 0.0]
+        right = np.array([0.5, -0.3, 1.1]) + s * [0.0, 0.4, 0.0]
+        result = solve_trajectory(robot, np.stack([left, right], 1), times, orientation=None)
+        assert result.collisions, result.report()
+        first = min(c.frame for c in result.collisions)
+        assert first > 0 and not any(c.frame == 0 for c in result.collisions)
+        assert all({c.link_a.split("_")[0], c.link_b.split("_")[0]} == {"left", "right"} for c in result.collisions)
+        assert all(c.distance <= 0.0 for c in result.collisions)
+        assert "collisions: " in result.report()

@@ -16,6 +16,7 @@ Example:
 
 from __future__ import annotations
 
+import math
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from clothfold._arrays import as_float_array
 from clothfold.bodies import CollisionBody
 from clothfold.exceptions import ClothfoldError, InvalidArgumentError, NonFiniteError, ShapeError
-from clothfold.robot._geometry import quat_angle, quat_multiply, quat_to_matrix, rpy_to_matrix
+from clothfold.robot._geometry import quat_multiply, quat_to_matrix, rpy_to_matrix
 from clothfold.robot.description import SIDES, RobotModel
 
 __all__ = ["Collision", "IkConfig", "Robot"]
@@ -127,6 +128,12 @@ class Robot:
         self._limits = np.array(limits, dtype=np.float64)
         self._velocity = np.array([info[j][11] for j in order], dtype=np.float64)
         self._neutral = np.clip(np.array(model.neutral, dtype=np.float64), self._limits[:, 0], self._limits[:, 1])
+        moving: list[str] = []
+        for joint in model.joints:  # parents come first, so one pass finds every descendant
+            if joint.kind == "revolute" or joint.parent in moving:
+                moving.append(joint.child)
+        #: Links that move with some joint (children of the arm joints and everything beyond).
+        self.moving_links: tuple[str, ...] = tuple(moving)
         self._pairs = self._collision_pairs()
 
     # --- lifetime ------------------------------------------------------------------------
@@ -245,9 +252,10 @@ class Robot:
         self, q: NDArray[np.float64], k: int, target: NDArray[np.float64], orientation: NDArray[np.float64] | None
     ) -> tuple[float, float]:
         self._set(q)
-        pos, orn = self._grip_pose(k)
-        angle = 0.0 if orientation is None else float(quat_angle(orn, orientation))
-        return float(np.linalg.norm(pos - target)), angle
+        state = pb.getLinkState(self._body, self._grip[k], computeForwardKinematics=1, physicsClientId=self.client)
+        (px, py, pz), orn = state[4], state[5]
+        dist = math.sqrt((px - target[0]) ** 2 + (py - target[1]) ** 2 + (pz - target[2]) ** 2)
+        return dist, 0.0 if orientation is None else _angle_between(orn, orientation)
 
     def _score(self, err: tuple[float, float]) -> float:
         """One number to compare solutions: errors in units of their tolerances."""
@@ -379,10 +387,7 @@ class Robot:
     def _collision_pairs(self) -> set[tuple[int, int]]:
         """PyBullet link-index pairs checked: arm against the other arm, arm against the torso."""
         groups = self.model.groups
-        moving: set[str] = set()
-        for joint in self.model.joints:
-            if joint.kind == "revolute" or joint.parent in moving:
-                moving.add(joint.child)
+        moving = set(self.moving_links)
         shaped = [link.name for link in self.model.links if link.shapes]
         pairs = set()
         for i, a in enumerate(shaped):
@@ -449,6 +454,18 @@ class Robot:
                 name = link.name if len(link.shapes) == 1 else f"{link.name}#{i}"
                 bodies.append(CollisionBody(name, shape.kind, shape.size, world, friction))
         return bodies
+
+
+def _angle_between(a: Any, b: Any) -> float:
+    """Rotation angle between two unit quaternions (x, y, z, w), in plain floats (the hot path)."""
+    ax, ay, az, aw = (float(v) for v in a)
+    bx, by, bz, bw = (float(v) for v in b)
+    # the vector part and scalar part of conj(a) * b
+    vx = aw * bx - bw * ax - (ay * bz - az * by)
+    vy = aw * by - bw * ay - (az * bx - ax * bz)
+    vz = aw * bz - bw * az - (ax * by - ay * bx)
+    w = aw * bw + ax * bx + ay * by + az * bz
+    return 2.0 * math.atan2(math.sqrt(vx * vx + vy * vy + vz * vz), abs(w))
 
 
 def _matrix_to_quat(m: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -149,8 +149,8 @@ class WamAnalyticIk:
     def __init__(
         self,
         robot: Robot,
-        samples: int = 24,
-        global_samples: int = 16,
+        samples: int = 12,
+        global_samples: int = 8,
         local_span: float = 0.025,
         singular_margin: float = 0.3,
         singular_weight: float = 1.0,
@@ -167,11 +167,7 @@ class WamAnalyticIk:
         self._bases = [self._dh0_frame(side) for side in SIDES]
         model = robot.model
         self._arm_links = [
-            [
-                robot.link_names.index(link.name) - 1
-                for link in model.links
-                if link.shapes and model.groups[link.name] == s
-            ]
+            [robot.link_names.index(n) - 1 for n in robot.moving_links if model.link(n).shapes and model.groups[n] == s]
             for s in SIDES
         ]
         self._pairs = robot._pairs

@@ -59,6 +59,7 @@ bench: build $(BENCH_STAMP)
 	cargo bench --locked -p clothfold-core
 	$(PY) benches/run.py
 	$(PY) benches/robot_bench.py
+	$(PY) benches/robot_accuracy.py
 
 clean:
 	rm -rf $(VENV) target

@@ -60,7 +60,7 @@ class IkConfig:
     residual: float = 1e-6
     tolerance: float = 1e-3
     angle_tolerance: float = 1e-2
-    restarts: int = 10
+    restarts: int = 30
     damping: float = 0.01
 
     def __post_init__(self) -> None:

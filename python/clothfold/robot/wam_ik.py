@@ -59,20 +59,16 @@ def wam_dh_forward(q: NDArray[np.float64]) -> NDArray[np.float64]:
 def _wrap_variants(q: NDArray[np.float64], limits: NDArray[np.float64]) -> NDArray[np.float64]:
     """Every ``q`` with joints shifted by multiples of 2 pi that lands within the limits.
 
-    Angles are first wrapped to [-pi, pi); only joints whose range reaches beyond that (the
-    WAM's J5) get shifted copies.
+    Angles are first wrapped to [-pi, pi); each joint whose range reaches beyond that (the
+    WAM's J5) also gets copies shifted by -2 pi and +2 pi.
     """
-    variants = [(q + np.pi) % (2 * np.pi) - np.pi]
+    q = (q + np.pi) % (2 * np.pi) - np.pi
     for j in np.flatnonzero((limits[:, 0] < -np.pi) | (limits[:, 1] >= np.pi)):
-        shifted = []
-        for v in variants:
-            for s in (-2 * np.pi, 2 * np.pi):
-                w = v.copy()
-                w[:, j] += s
-                shifted.append(w)
-        variants += shifted
-    cand = np.concatenate(variants)
-    return cand[np.all((cand >= limits[:, 0]) & (cand <= limits[:, 1]), axis=1)]
+        q = np.concatenate([q, q, q])
+        n = q.shape[0] // 3
+        q[n : 2 * n, j] -= 2 * np.pi
+        q[2 * n :, j] += 2 * np.pi
+    return q[((q >= limits[:, 0]) & (q <= limits[:, 1])).all(axis=1)]
 
 
 def wam_ik_candidates(

@@ -22,7 +22,8 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=500, help="random configurations per robot")
     args = parser.parse_args()
     print(
-        f"{'robot':10s} {'targets':>8s} {'kind':>9s} {'<= 1 mm':>8s} {'median mm':>10s} {'p99 mm':>8s} {'max mm':>8s} {'ms/frame':>9s}"
+        f"{'robot':10s} {'targets':>8s} {'kind':>9s} {'<= 1 mm':>8s} {'median mm':>10s} {'p99 mm':>8s}"
+        f" {'max mm':>8s} {'ms/frame':>9s}"
     )
     for name, build in (("wam_torso", wam_torso), ("baxter", baxter)):
         with Robot(build()) as robot:

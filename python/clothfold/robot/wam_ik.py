@@ -20,7 +20,7 @@ import pybullet as pb
 from numpy.typing import NDArray
 
 from clothfold.exceptions import InvalidArgumentError
-from clothfold.robot._geometry import quat_to_matrix, rpy_to_matrix
+from clothfold.robot._geometry import rpy_to_matrix
 from clothfold.robot.description import SIDES
 from clothfold.robot.kinematics import Robot
 from clothfold.robot.models import WAM_DH, WAM_GRASP_OFFSET, WAM_SHOULDER_HEIGHT
@@ -159,6 +159,10 @@ class WamAnalyticIk:
         self.singular_margin, self.singular_weight = singular_margin, singular_weight
         self.limit_margin = limit_margin
         self._limits = robot.joint_limits
+        lo3, hi3 = self._limits[2]
+        self._local = np.linspace(-local_span, local_span, samples)
+        self._grid = np.linspace(lo3, hi3, global_samples)
+        self._grid_first = np.linspace(lo3, hi3, 4 * global_samples)
         self._velocity = robot.velocity_limits
         self._bases = [self._dh0_frame(side) for side in SIDES]
         model = robot.model
@@ -231,14 +235,19 @@ class WamAnalyticIk:
         for k, side in enumerate(SIDES):
             arm = self.robot.arm_slice(side)
             base = self._bases[k]
-            rot_world = quat_to_matrix(quats[k])
+            x, y, z, w = (float(v) for v in quats[k])
+            rot_world = np.array(
+                [
+                    [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                    [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                    [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+                ]
+            )
             pos = base[:3, :3].T @ (targets[k] - base[:3, 3])
             rot = base[:3, :3].T @ rot_world
             lo3, hi3 = self._limits[arm][2]
-            centre = previous[arm][2]
-            local = centre + np.linspace(-self.local_span, self.local_span, self.samples)
-            grid = np.linspace(lo3, hi3, self.global_samples if not first else 4 * self.global_samples)
-            q3 = np.clip(np.concatenate([local, grid]), lo3, hi3)
+            grid = self._grid_first if first else self._grid
+            q3 = np.clip(np.concatenate([previous[arm][2] + self._local, grid]), lo3, hi3)
             cand = wam_ik_candidates(pos, rot, q3, self._limits[arm])
             if len(cand) == 0:
                 # Out of the closed form's reach (or limits): the numerical solver's best effort,

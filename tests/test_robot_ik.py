@@ -23,12 +23,15 @@ def robot(request: pytest.FixtureRequest):
         yield r
 
 
-def smooth_joint_path(robot: Robot, rng: np.random.Generator, frames: int, duration: float) -> np.ndarray:
+def smooth_joint_path(
+    robot: Robot, rng: np.random.Generator, frames: int, duration: float, avoid_wrist_singularity: bool = False
+) -> np.ndarray:
     """A smooth in-limit joint path whose speeds stay below half the limits.
 
-    Paths that pass within 0.2 rad of the wrist singularity (the sixth joint of either arm at
-    0, where the fifth and seventh align) are redrawn: there the IK is ill-conditioned and
-    loses accuracy, a known limit reported by the trajectory (see the README section).
+    With ``avoid_wrist_singularity``, paths that pass within 0.2 rad of the wrist singularity
+    (the sixth joint of either arm at 0, where the fifth and seventh align) are redrawn: there
+    full-pose IK is ill-conditioned and loses accuracy, a known limit reported by the
+    trajectory (see the README section). Position-only IK does not need it.
     """
     lo, hi = robot.joint_limits.T
     t = np.linspace(0.0, duration, frames)[:, None]
@@ -37,7 +40,7 @@ def smooth_joint_path(robot: Robot, rng: np.random.Generator, frames: int, durat
         amp = rng.uniform(0.1, 0.4, 14)
         omega = np.minimum(2 * np.pi / duration, 0.5 * robot.velocity_limits / amp)
         q = np.clip(centre + amp * np.sin(omega * t + rng.uniform(0, 2 * np.pi, 14)), lo + 0.05, hi - 0.05)
-        if np.min(np.abs(np.sin(q[:, [5, 12]]))) > np.sin(0.2):
+        if not avoid_wrist_singularity or np.min(np.abs(np.sin(q[:, [5, 12]]))) > np.sin(0.2):
             return q
 
 
@@ -260,7 +263,7 @@ def test_closed_form_trajectory_tracks_a_smooth_path_and_is_checked_by_pybullet(
     with Robot(wam_torso()) as robot:
         rng = np.random.default_rng(9)
         times = np.linspace(0.0, 2.0, 241)
-        q_path = smooth_joint_path(robot, rng, len(times), 2.0)
+        q_path = smooth_joint_path(robot, rng, len(times), 2.0, avoid_wrist_singularity=True)
         poses = np.array([robot.grip_poses(q) for q in q_path])
         result = solve_trajectory(robot, poses[:, :, :3], times, orientation=poses[:, :, 3:], method="analytic")
         assert result.method == "analytic"

@@ -195,3 +195,22 @@ def test_bad_configurations_are_rejected() -> None:
             robot.link_poses(np.zeros((3, 12)))
         with pytest.raises(InvalidArgumentError):
             Robot("wam")  # type: ignore[arg-type]
+
+
+def test_a_model_with_other_moving_joints_is_refused() -> None:
+    import dataclasses
+
+    from clothfold.robot import Joint
+
+    model = baxter()
+    joints = tuple(
+        Joint(j.name, j.parent, j.child, "revolute", j.xyz, j.rpy, (0, 0, 1), -1.0, 1.0, 1.0)
+        if j.name == "head_pan"
+        else j
+        for j in model.joints
+    )
+    with pytest.raises(InvalidArgumentError) as info:
+        Robot(dataclasses.replace(model, joints=joints))
+    assert info.value.argument == "model"
+    with pytest.raises(InvalidArgumentError):
+        dataclasses.replace(model, neutral=(0.0,) * 13)

@@ -108,9 +108,19 @@ class Robot:
         self._client = pb.connect(pb.DIRECT)
         if self._client < 0:
             raise ClothfoldError("PyBullet: could not open a DIRECT client")
+        try:
+            self._load(model)
+        except BaseException:
+            self.close()  # never leave a client behind
+            raise
+
+    def _load(self, model: RobotModel) -> None:
         with tempfile.TemporaryDirectory() as tmp:
             path = model.write(Path(tmp) / f"{model.name}.urdf")
-            self._body = pb.loadURDF(str(path), useFixedBase=True, physicsClientId=self._client)
+            try:
+                self._body = pb.loadURDF(str(path), useFixedBase=True, physicsClientId=self.client)
+            except pb.error as exc:
+                raise InvalidArgumentError(f"model: PyBullet could not load its URDF ({exc})", "model") from exc
         n = pb.getNumJoints(self._body, physicsClientId=self._client)
         info = [pb.getJointInfo(self._body, i, physicsClientId=self._client) for i in range(n)]
         #: Link names: the root, then the child link of each PyBullet joint index.

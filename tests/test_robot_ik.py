@@ -294,6 +294,11 @@ def test_closed_form_collision_test_agrees_with_the_collision_report() -> None:
             assert ik._collides(q, 0) == left
             hits += left
         assert hits > 0  # the random poses include some collisions
+        # the cached clearance never calls a colliding configuration free, along small random walks
+        q = robot.neutral
+        for _ in range(300):
+            q = np.clip(q + rng.normal(0.0, 0.03, 14), *robot.joint_limits.T)
+            assert ik._clear(q) == (robot.collisions(q) == [])
 
 
 def test_closed_form_ik_needs_a_wam() -> None:

@@ -30,6 +30,11 @@ __all__ = ["WamAnalyticIk", "wam_dh_forward", "wam_ik_candidates"]
 _A, _B, _L = WAM_DH[2][0], WAM_DH[4][2], WAM_DH[2][2]
 _TOOL = WAM_DH[6][2] + WAM_GRASP_OFFSET
 _K0 = 2 * _A**2 + _B**2 + _L**2
+#: Farther than any point of a WAM's collision shapes can be from any of its joint axes, m
+#: (shoulder to pinch point 1.03 m, plus the palm and the shapes' radii).
+_REACH = 1.5
+#: The distance up to which a collision query measures the clearance, m.
+CLEARANCE_QUERY = 0.15
 _P = 2 * _A * (_B + _L)
 _Q = 2 * (_L * _B - _A**2)
 
@@ -171,6 +176,8 @@ class WamAnalyticIk:
             for s in SIDES
         ]
         self._pairs = robot._pairs
+        self._checked: NDArray[np.float64] | None = None  # the configuration of the last clearance query
+        self._clearance = 0.0
 
     def _dh0_frame(self, side: str) -> NDArray[np.float64]:
         """DH frame 0 (the shoulder) of ``side``'s arm in the world, from the model's fixed joints."""
@@ -207,6 +214,28 @@ class WamAnalyticIk:
         ratio = np.max(np.abs(cand - previous) / (self._velocity[:7] * dt), axis=1)
         return cost + 10.0 * np.maximum(0.0, ratio - 1.0) + 0.01 * ratio
 
+    def _clear(self, q: NDArray[np.float64]) -> bool:
+        """Whether ``q`` is collision-free, from one PyBullet query or, without any, from the last.
+
+        A query measures the clearance (smallest distance of a checked pair, up to
+        ``CLEARANCE_QUERY``); a point of an arm moves by at most ``_REACH * sum |dq|`` when the
+        joints move by ``dq``, so while that bound stays below the clearance measured at the
+        last query, ``q`` is certainly collision-free and no query is needed.
+        """
+        if self._checked is not None and _REACH * float(np.abs(q - self._checked).sum()) < self._clearance:
+            return True
+        robot = self.robot
+        robot._set(q)
+        clearance = CLEARANCE_QUERY
+        for point in pb.getClosestPoints(robot.body, robot.body, CLEARANCE_QUERY, physicsClientId=robot.client):
+            if (min(point[3], point[4]), max(point[3], point[4])) in self._pairs:
+                clearance = min(clearance, float(point[8]))
+        if clearance <= 0.0:
+            self._checked = None
+            return False
+        self._checked, self._clearance = q.copy(), clearance
+        return True
+
     def _collides(self, q: NDArray[np.float64], k: int) -> bool:
         robot = self.robot
         robot._set(q)
@@ -232,6 +261,7 @@ class WamAnalyticIk:
         solver's best effort from ``previous``; the trajectory then reports the remaining error.
         """
         q = previous.copy()
+        ranked: list[tuple[int, NDArray[np.float64]]] = []
         for k, side in enumerate(SIDES):
             arm = self.robot.arm_slice(side)
             base = self._bases[k]
@@ -254,13 +284,17 @@ class WamAnalyticIk:
                 # so the arm still stretches towards the target; the trajectory reports the error.
                 q[arm] = self.robot.solve_arm(side, targets[k], quats[k], q)[0][arm]
                 continue
-            order = np.argsort(self._cost(cand, None if first else previous[arm], dt))
-            chosen = cand[order[0]]
-            for idx in order[:8]:
+            cand = cand[np.argsort(self._cost(cand, None if first else previous[arm], dt))[:8]]
+            q[arm] = cand[0]
+            ranked.append((k, cand))
+        if not ranked or self._clear(q):
+            return q  # the closest solutions of both arms are collision-free
+        for k, cand in ranked:
+            arm = self.robot.arm_slice(SIDES[k])
+            for row in cand:
                 trial = q.copy()
-                trial[arm] = cand[idx]
+                trial[arm] = row
                 if not self._collides(trial, k):
-                    chosen = cand[idx]
+                    q[arm] = row
                     break
-            q[arm] = chosen
         return q

@@ -61,6 +61,8 @@ $(BENCH_STAMP): $(DEPS_STAMP)
 bench: build $(BENCH_STAMP)
 	cargo bench --locked -p clothfold-core
 	$(PY) benches/registration_bench.py
+	$(PY) benches/robot_bench.py
+	$(PY) benches/robot_accuracy.py
 
 clean:
 	rm -rf $(VENV) target

@@ -57,6 +57,7 @@ $(BENCH_STAMP): $(DEPS_STAMP)
 
 bench: build $(BENCH_STAMP)
 	cargo bench --locked -p clothfold-core
+	$(PY) benches/mocap_clean.py
 	$(PY) benches/run.py
 
 clean:

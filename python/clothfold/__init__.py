@@ -4,8 +4,8 @@ A Rust core (:mod:`clothfold._core`) does the numeric work; this package holds t
 Python API.
 """
 
-from clothfold import exceptions, registration
+from clothfold import exceptions, mocap, registration, trajectory
 from clothfold._core import __version__
 from clothfold.exceptions import ClothfoldError
 
-__all__ = ["ClothfoldError", "__version__", "exceptions", "registration"]
+__all__ = ["ClothfoldError", "__version__", "exceptions", "mocap", "registration", "trajectory"]

@@ -8,11 +8,21 @@ from numpy.typing import NDArray
 __all__ = [
     "IcpResult",
     "__version__",
+    "clean",
+    "fill_edges",
+    "fill_pca",
+    "fill_spline",
     "icp",
     "kabsch",
     "min_errors",
     "min_icp_error",
+    "resample",
+    "resample_at",
     "ring_permutations",
+    "to_fixed",
+    "towel_edges",
+    "track_markers",
+    "visible_cameras",
 ]
 
 __version__: str
@@ -68,3 +78,83 @@ def min_errors(
     permutations: NDArray[np.int64] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]: ...
 def ring_permutations(n: int, corners: list[int]) -> NDArray[np.int64]: ...
+
+# --- motion capture (clothfold.mocap) ---
+
+def track_markers(
+    points: NDArray[np.float64],
+    n_markers: int,
+    max_jump: float,
+    gate_growth: float,
+    max_gate: float,
+    predict_velocity: bool,
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]: ...
+def towel_edges(frame: NDArray[np.float64]) -> tuple[list[int], list[int]]: ...
+def fill_edges(
+    points: NDArray[np.float64],
+    methods: NDArray[np.uint8],
+    corners: list[int],
+    min_points: int,
+) -> tuple[NDArray[np.float64], NDArray[np.uint8], int, int]: ...
+def fill_spline(
+    times: NDArray[np.float64],
+    points: NDArray[np.float64],
+    methods: NDArray[np.uint8],
+    degree: int,
+    context: int,
+    max_gap: int,
+) -> tuple[NDArray[np.float64], NDArray[np.uint8], int]: ...
+def fill_pca(
+    points: NDArray[np.float64],
+    methods: NDArray[np.uint8],
+    variance: float,
+    max_gap: int,
+    window: int,
+    min_complete: int,
+) -> tuple[NDArray[np.float64], NDArray[np.uint8], int]: ...
+def clean(
+    times: NDArray[np.float64],
+    points: NDArray[np.float64],
+    n_markers: int,
+    max_jump: float,
+    gate_growth: float,
+    max_gate: float,
+    predict_velocity: bool,
+    layout: str,
+    corners: list[int] | None,
+    methods: list[str],
+    min_edge_points: int,
+    degree: int,
+    context: int,
+    spline_max_gap: int,
+    max_gap: int,
+    pca_variance: float,
+    pca_window: int,
+    pca_min_complete: int,
+) -> tuple[
+    NDArray[np.float64],
+    NDArray[np.uint8],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    list[int],
+    list[int],
+    int,
+    int,
+]: ...
+def visible_cameras(
+    markers: NDArray[np.float64],
+    cameras: NDArray[np.float64],
+    vertices: NDArray[np.float64],
+    triangles: NDArray[np.int64],
+    clearance: float,
+) -> NDArray[np.bool_]: ...
+
+# --- trajectories (clothfold.trajectory) ---
+
+def resample_at(
+    times: NDArray[np.float64], values: NDArray[np.float64], new_times: NDArray[np.float64], method: str
+) -> NDArray[np.float64]: ...
+def resample(
+    times: NDArray[np.float64], values: NDArray[np.float64], rate: float, method: str
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+def to_fixed(times: NDArray[np.float64], values: NDArray[np.float64], n: int, method: str) -> NDArray[np.float64]: ...

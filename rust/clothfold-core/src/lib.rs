@@ -10,7 +10,9 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod mocap;
 pub mod registration;
+pub mod trajectory;
 pub mod validate;
 
 pub use error::{Error, Result};

@@ -5,12 +5,16 @@ use pyo3::prelude::*;
 
 mod arrays;
 mod errors;
+mod mocap;
 mod registration;
+mod trajectory;
 
 /// The module's functions and classes, one `register` per concern.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     registration::register(m)?;
+    mocap::register(m)?;
+    trajectory::register(m)?;
     Ok(())
 }

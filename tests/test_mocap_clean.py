@@ -249,3 +249,17 @@ def test_step_functions_reject_bad_arrays() -> None:
     with pytest.raises(InvalidArgumentError):
         towel_edges(np.zeros((5, 3)))
     assert initial_methods(nan_marker)[:, 2].tolist() == [4] * 10
+
+
+@pytest.mark.parametrize("methods", [None, ("edge", "spline", "pca")])
+def test_steps_give_what_clean_gives(occluded_capture, methods) -> None:
+    from clothfold.mocap.clean import clean_steps
+
+    _, cap = occluded_capture
+    steps = clean_steps(cap.recording, methods=methods)
+    names = list(steps)
+    assert len(names) == steps.total
+    a, b = steps.result(), clean(cap.recording, methods=methods)
+    np.testing.assert_array_equal(a.recording.points, b.recording.points)
+    np.testing.assert_array_equal(a.methods, b.methods)
+    assert a.report.to_dict() == b.report.to_dict()

@@ -12,6 +12,7 @@ __all__ = [
     "fill_edges",
     "fill_pca",
     "fill_spline",
+    "fit_edge",
     "icp",
     "kabsch",
     "min_errors",
@@ -148,6 +149,9 @@ def visible_cameras(
     triangles: NDArray[np.int64],
     clearance: float,
 ) -> NDArray[np.bool_]: ...
+def fit_edge(
+    points: NDArray[np.float64], positions: list[int], min_points: int
+) -> tuple[list[float], list[list[float]], list[list[float]], tuple[float, float], list[float], list[float]] | None: ...
 
 # --- trajectories (clothfold.trajectory) ---
 

@@ -24,8 +24,10 @@ __all__ = [
     "METHOD_NAMES",
     "Cleaned",
     "CleaningReport",
+    "CleaningSteps",
     "Gap",
     "clean",
+    "clean_steps",
     "fill_edges",
     "fill_pca",
     "fill_spline",
@@ -261,6 +263,13 @@ def fill_pca(
     )
 
 
+def _labels(recording: Recording, source: NDArray[np.int64], layout: str) -> list[str]:
+    """Ring labels ``M00``... for a towel; otherwise the labels of the frame-0 slots."""
+    if layout == "towel":
+        return [f"M{i:02d}" for i in range(source.shape[1])]
+    return [recording.labels[int(s)] for s in source[0]]
+
+
 def _check_recording(recording: Any) -> None:
     if not isinstance(recording, Recording):
         raise InvalidArgumentError(f"recording: must be a Recording, got {type(recording).__name__}", "recording")
@@ -337,6 +346,99 @@ def clean(
     )
     missing_before = source < 0
     report = _report(missing_before, codes, ghosts, failures, attempts, found_corners or None)
-    labels = [f"M{i:02d}" for i in range(pts.shape[1])]
-    cleaned = Recording(recording.times, pts, labels, recording.rate)
+    cleaned = Recording(recording.times, pts, _labels(recording, source, layout), recording.rate)
     return Cleaned(cleaned, report, codes, source, tuple(order))
+
+
+class CleaningSteps:
+    """:func:`clean` run step by step, for progress reporting: iterate to run each step (the
+    iterator yields the name of the step it just ran), then :meth:`result`.
+
+    Gives exactly what :func:`clean` gives (tested); each step runs in the core over the whole
+    capture.
+    """
+
+    def __init__(self, recording: Recording, **options: Any) -> None:
+        _check_recording(recording)
+        self._recording = recording
+        self._options = options
+        layout = options.get("layout", "towel")
+        methods = options.get("methods") or (("spline", "pca", "edge") if layout == "towel" else ("spline", "pca"))
+        self._methods = tuple(methods)
+        self._layout = layout
+        self.total = 1 + (layout == "towel") + len(self._methods)
+        self._result: Cleaned | None = None
+
+    def __iter__(self):
+        o = self._options
+        k = o.get("n_markers", 28)
+        labelled, source, ghosts = track_markers(
+            self._recording,
+            n_markers=k,
+            max_jump=o.get("max_jump", 0.01),
+            gate_growth=o.get("gate_growth", 0.5),
+            max_gate=o.get("max_gate", 0.05),
+            predict_velocity=o.get("predict_velocity", True),
+        )
+        yield "track"
+        pts = labelled.points
+        order: list[int] = list(range(k))
+        corners: list[int] | None = None
+        if self._layout == "towel":
+            order, found = towel_edges(pts[0])
+            corners = list(o["corners"]) if o.get("corners") is not None else found
+            pts, source = pts[:, order], source[:, order]
+            yield "edges"
+        elif self._layout != "free":
+            raise InvalidArgumentError(f"layout: must be 'towel' or 'free', got {self._layout!r}", "layout")
+        methods = initial_methods(pts)
+        failures = attempts = 0
+        max_gap = o.get("max_gap", 120)
+        for name in self._methods:
+            if name == "edge":
+                if corners is None:
+                    raise InvalidArgumentError("methods: 'edge' needs the towel layout", "methods")
+                pts, methods, failures, attempts = fill_edges(
+                    pts, methods, corners=corners, min_points=o.get("min_edge_points", 4)
+                )
+            elif name == "spline":
+                pts, methods, _ = fill_spline(
+                    self._recording.times,
+                    pts,
+                    methods,
+                    degree=o.get("degree", 3),
+                    context=o.get("context", 4),
+                    max_gap=o.get("spline_max_gap", 12),
+                )
+            elif name == "pca":
+                pts, methods, _ = fill_pca(
+                    pts,
+                    methods,
+                    variance=o.get("pca_variance", 0.9999),
+                    max_gap=max_gap,
+                    window=o.get("pca_window", 240),
+                    min_complete=o.get("pca_min_complete", 20),
+                )
+            else:
+                raise InvalidArgumentError(
+                    f"methods: unknown fill method {name!r}: use 'edge', 'spline' or 'pca'", "methods"
+                )
+            yield name
+        report = _report(source < 0, methods, ghosts, failures, attempts, corners)
+        rec = Recording(
+            self._recording.times, pts, _labels(self._recording, source, self._layout), self._recording.rate
+        )
+        self._result = Cleaned(rec, report, methods, source, tuple(order))
+
+    def result(self) -> Cleaned:
+        """The cleaned capture (after iterating)."""
+        if self._result is None:
+            for _ in self:
+                pass
+        assert self._result is not None
+        return self._result
+
+
+def clean_steps(recording: Recording, **options: Any) -> CleaningSteps:
+    """:func:`clean`'s pipeline as an iterable of steps (same options), for progress bars."""
+    return CleaningSteps(recording, **options)

@@ -2,9 +2,9 @@
 
 use clothfold_core::mocap::{
     clean as core_clean, fill_edges as core_fill_edges, fill_pca as core_fill_pca,
-    fill_spline as core_fill_spline, towel_edges as core_towel_edges, track_markers as core_track,
-    visible_cameras as core_visible, CleanOptions, FillMethod, Layout, PcaOptions, SplineOptions,
-    TrackingOptions,
+    fill_spline as core_fill_spline, fit_edge as core_fit_edge, towel_edges as core_towel_edges,
+    track_markers as core_track, visible_cameras as core_visible, CleanOptions, FillMethod, Layout,
+    PcaOptions, SplineOptions, TrackingOptions,
 };
 use clothfold_core::validate::{format_shape, ArrayView};
 use clothfold_core::Error;
@@ -354,6 +354,53 @@ fn visible_cameras<'py>(
     PyArray1::from_vec(py, counts).reshape(vec![t, k, n_cam])
 }
 
+/// Plane, 2-D coordinates and cubics of one edge's present markers (n, 3) at `positions` (n,):
+/// (centre (3,), axes (3, 3) rows along/across/normal, flat (n, 2), (x0, h), curve (4,),
+/// offset (4,)), or None when the fit fails.
+type EdgeFitTuple<'py> = (
+    Vec<f64>,
+    Vec<Vec<f64>>,
+    Vec<[f64; 2]>,
+    (f64, f64),
+    Vec<f64>,
+    Vec<f64>,
+);
+
+/// The paper's fit of one edge, for figures: see [`clothfold_core::mocap::fit_edge`].
+#[pyfunction]
+fn fit_edge<'py>(
+    points: &Bound<'py, PyAny>,
+    positions: Vec<usize>,
+    min_points: i64,
+) -> PyResult<Option<EdgeFitTuple<'py>>> {
+    let p = Borrowed::new("points", points)?;
+    let pts = ArrayView::new(p.data(), p.shape())
+        .cloud("points", 0)
+        .py_err()?;
+    if positions.len() != pts.len() || positions.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(to_py(Error::invalid(
+            "positions",
+            "must be increasing, one per point",
+        )));
+    }
+    let present: Vec<(usize, nalgebra::Vector3<f64>)> = positions
+        .iter()
+        .zip(&pts)
+        .map(|(&j, q)| (j, q.coords))
+        .collect();
+    let n = count("min_points", min_points)?;
+    Ok(core_fit_edge(&present, n).map(|f| {
+        (
+            f.centre.iter().copied().collect(),
+            f.axes.iter().map(|a| a.iter().copied().collect()).collect(),
+            f.flat,
+            f.x_scale,
+            f.curve,
+            f.offset,
+        )
+    }))
+}
+
 /// Adds this module's functions to `clothfold._core`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(track_markers, m)?)?;
@@ -363,5 +410,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fill_pca, m)?)?;
     m.add_function(wrap_pyfunction!(clean, m)?)?;
     m.add_function(wrap_pyfunction!(visible_cameras, m)?)?;
+    m.add_function(wrap_pyfunction!(fit_edge, m)?)?;
     Ok(())
 }

@@ -1,0 +1,5 @@
+"""Figures (matplotlib, Agg backend): the towel paper's figures and the project's diagnostics."""
+
+from clothfold.viz.mocap import edge_reconstruction_figure, gap_timeline_figure, ghosts_figure
+
+__all__ = ["edge_reconstruction_figure", "gap_timeline_figure", "ghosts_figure"]

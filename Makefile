@@ -63,6 +63,7 @@ bench: build $(BENCH_STAMP)
 	$(PY) benches/registration_bench.py
 	$(PY) benches/robot_bench.py
 	$(PY) benches/robot_accuracy.py
+	$(PY) benches/mocap_clean.py
 
 clean:
 	rm -rf $(VENV) target

@@ -58,6 +58,7 @@ $(BENCH_STAMP): $(DEPS_STAMP)
 bench: build $(BENCH_STAMP)
 	cargo bench --locked -p clothfold-core
 	$(PY) benches/run.py
+	$(PY) benches/sim_bench.py
 
 clean:
 	rm -rf $(VENV) target

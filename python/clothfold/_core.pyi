@@ -1,6 +1,6 @@
 """Type stubs of the native module ``clothfold._core`` (hand-written; checked by stubtest)."""
 
-from typing import final
+from typing import Any, final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -8,11 +8,15 @@ from numpy.typing import NDArray
 __all__ = [
     "IcpResult",
     "__version__",
+    "cloth_grid",
+    "cloth_springs",
     "icp",
     "kabsch",
     "min_errors",
     "min_icp_error",
     "ring_permutations",
+    "simulate",
+    "simulate_many",
 ]
 
 __version__: str
@@ -68,3 +72,12 @@ def min_errors(
     permutations: NDArray[np.int64] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]: ...
 def ring_permutations(n: int, corners: list[int]) -> NDArray[np.int64]: ...
+
+# --- cloth simulator (clothfold.sim builds the description dicts) ---------------------------
+
+def simulate(spec: dict[str, Any]) -> dict[str, Any]: ...
+def simulate_many(specs: list[dict[str, Any]]) -> list[dict[str, Any]]: ...
+def cloth_grid(
+    width: float, height: float, nx: int, ny: int, origin: list[float], plane: str
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]: ...
+def cloth_springs(cloth_spec: dict[str, Any]) -> dict[str, Any]: ...

@@ -9,6 +9,7 @@
 //! length `3 n` (`x0, y0, z0, x1, …`), a stack of `s` clouds of `k` points is `3 s k` values.
 #![warn(missing_docs)]
 
+pub mod cloth;
 pub mod error;
 pub mod registration;
 pub mod validate;

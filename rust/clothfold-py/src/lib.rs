@@ -6,11 +6,13 @@ use pyo3::prelude::*;
 mod arrays;
 mod errors;
 mod registration;
+mod sim;
 
 /// The module's functions and classes, one `register` per concern.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     registration::register(m)?;
+    sim::register(m)?;
     Ok(())
 }

@@ -1,0 +1,207 @@
+"""Cloth simulator benchmark against its peers (``make bench``).
+
+The scene of issue 3: a 0.5 x 0.5 m towel of n x n particles (n = 16, 32, 64), lying flat at
+0.4 m, pinned at two adjacent corners, falls and swings for 5 s onto a ground plane; output at
+120 Hz. Each simulator runs at the fewest substeps per frame that keep it stable: structural
+strain below 10 % at every frame and no particle more than 1 cm into the ground. Printed: wall
+seconds per simulated second, the substeps found, the strain, and each peer's ratio to ours.
+
+Peers: a vectorised numpy mass-spring with symplectic Euler (the same springs and masses as
+ours), and PyBullet's btSoftBody cloth (mass-spring soft body, anchors at the two corners, a
+plane). MuJoCo and Warp/Newton are not installed here and are not run. Everything runs on one
+core (``RAYON_NUM_THREADS=1``; one simulation at a time, so ours is single-threaded anyway).
+
+Usage: ``python benches/sim_bench.py [--sizes 16 32 64] [--quick]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+os.environ.setdefault("RAYON_NUM_THREADS", "1")
+
+from clothfold.sim import Air, Cloth, Grasp, Scene, Table, simulate
+
+SIDE, MASS, HEIGHT, DURATION, RATE = 0.5, 0.05, 0.4, 5.0, 120.0
+STRAIN_LIMIT, DEPTH_LIMIT = 0.10, 0.01
+
+
+def towel(n: int) -> Cloth:
+    return Cloth.grid(SIDE, SIDE, n, n, mass=MASS, origin=(0.0, 0.0, HEIGHT), markers=None)
+
+
+def strain(cloth: Cloth, x: np.ndarray) -> float:
+    s = cloth.springs()
+    keep = s["kinds"] == 0
+    i, j = s["pairs"][keep].T
+    return float((np.linalg.norm(x[:, j] - x[:, i], axis=-1) / s["rest"][keep] - 1.0).max())
+
+
+# --- ours -------------------------------------------------------------------------------------
+
+
+def run_ours(n: int, substeps: int, duration: float) -> tuple[float, float, float]:
+    cloth = towel(n)
+    hold = [Grasp([0], cloth.positions[[0]]), Grasp([n - 1], cloth.positions[[n - 1]])]
+    scene = Scene(table=Table(top=0.0, friction=0.5), air=Air(), self_collision=True)
+    r = simulate(cloth, scene, hold, duration=duration, substeps=substeps, record=("positions",))
+    assert r.positions is not None
+    depth = float(-(r.positions[:, :, 2].min()))
+    return r.stats.wall_time / duration, r.stats.max_strain, depth
+
+
+# --- numpy symplectic Euler -----------------------------------------------------------------
+
+
+def run_numpy(n: int, substeps: int, duration: float) -> tuple[float, float, float]:
+    with np.errstate(all="ignore"):
+        return _run_numpy(n, substeps, duration)
+
+
+def _run_numpy(n: int, substeps: int, duration: float) -> tuple[float, float, float]:
+    cloth = towel(n)
+    s = cloth.springs()
+    i, j = s["pairs"].T
+    k, c, rest = s["stiffness"], s["damping"], s["rest"]
+    m = cloth.masses[:, None]
+    x = cloth.positions.copy()
+    v = np.zeros_like(x)
+    free = np.ones((len(x), 1))
+    free[[0, n - 1]] = 0.0
+    h = 1.0 / (RATE * substeps)
+    g = np.array([0.0, 0.0, -9.81])
+    frames = round(duration * RATE)
+    worst, depth = 0.0, 0.0
+    start = time.perf_counter()
+    for _ in range(frames):
+        for _ in range(substeps):
+            d = x[j] - x[i]
+            length = np.linalg.norm(d, axis=1)
+            u = d / length[:, None]
+            f = (k * (length - rest) + c * ((v[j] - v[i]) * u).sum(1))[:, None] * u
+            force = np.zeros_like(x)
+            np.add.at(force, i, f)
+            np.subtract.at(force, j, f)
+            v += h * (g + force / m) * free
+            x += h * v
+            low = x[:, 2] < 0.0
+            depth = max(depth, float(-x[low, 2].min())) if low.any() else depth
+            x[low, 2] = 0.0
+            v[low, 2] = np.maximum(v[low, 2], 0.0)
+        if not np.all(np.isfinite(x)):
+            return time.perf_counter() - start, np.inf, np.inf
+        worst = max(worst, strain(cloth, x[None]))
+    return (time.perf_counter() - start) / duration, worst, depth
+
+
+# --- PyBullet btSoftBody ----------------------------------------------------------------------
+
+
+def run_pybullet(n: int, substeps: int, duration: float) -> tuple[float, float, float]:
+    import pybullet as p
+    import pybullet_data
+
+    cloth = towel(n)
+    client = p.connect(p.DIRECT)
+    try:
+        p.resetSimulation(physicsClientId=client)
+        p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=client)
+        p.setGravity(0, 0, -9.81, physicsClientId=client)
+        p.loadURDF("plane.urdf", physicsClientId=client)
+        with tempfile.NamedTemporaryFile("w", suffix=".obj", delete=False) as f:
+            for q in cloth.positions - [0.0, 0.0, HEIGHT]:
+                f.write(f"v {q[0]:.9f} {q[1]:.9f} {q[2]:.9f}\n")
+            for t in cloth.triangles + 1:
+                f.write(f"f {t[0]} {t[1]} {t[2]}\n")
+            path = f.name
+        body = p.loadSoftBody(
+            path,
+            basePosition=[0, 0, HEIGHT],
+            mass=MASS,
+            useMassSpring=1,
+            useBendingSprings=1,
+            springElasticStiffness=400,
+            springDampingStiffness=0.1,
+            springBendingStiffness=1,
+            useSelfCollision=0,
+            collisionMargin=0.002,
+            frictionCoeff=0.5,
+            physicsClientId=client,
+        )
+        os.unlink(path)
+        p.createSoftBodyAnchor(body, 0, -1, -1, physicsClientId=client)
+        p.createSoftBodyAnchor(body, n - 1, -1, -1, physicsClientId=client)
+        p.setTimeStep(1.0 / (RATE * substeps), physicsClientId=client)
+        frames = round(duration * RATE)
+        worst, depth = 0.0, 0.0
+        elapsed = 0.0
+        for _ in range(frames):
+            start = time.perf_counter()
+            for _ in range(substeps):
+                p.stepSimulation(physicsClientId=client)
+            elapsed += time.perf_counter() - start
+            _, verts = p.getMeshData(body, -1, flags=p.MESH_DATA_SIMULATION_MESH, physicsClientId=client)
+            x = np.asarray(verts)
+            if x.shape != cloth.positions.shape or not np.all(np.isfinite(x)):
+                return elapsed / duration, np.inf, np.inf
+            worst = max(worst, strain(cloth, x[None]))
+            depth = max(depth, float(-x[:, 2].min()))
+        return elapsed / duration, worst, depth
+    finally:
+        p.disconnect(client)
+
+
+def fewest_substeps(
+    run: Callable[[int, int, float], tuple[float, float, float]], n: int, candidates: list[int], duration: float
+) -> tuple[int, float, float, float] | None:
+    for s in candidates:
+        cost, worst, depth = run(n, s, duration)
+        if worst < STRAIN_LIMIT and depth < DEPTH_LIMIT:
+            return s, cost, worst, depth
+    return None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[16, 32, 64])
+    parser.add_argument("--quick", action="store_true", help="1 s of simulated time for the peers at 64²")
+    args = parser.parse_args()
+    steps = [1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 48, 64]
+    explicit = [10, 15, 20, 30, 40, 60, 80, 120, 160, 240, 320]
+    rows = []
+    for n in args.sizes:
+        ours = fewest_substeps(run_ours, n, steps, DURATION)
+        peer_duration = 1.0 if n >= 64 else DURATION
+        numpy_peer = fewest_substeps(run_numpy, n, explicit, peer_duration)
+        bullet = fewest_substeps(run_pybullet, n, steps + [96, 128], peer_duration) if n <= 32 else None
+        rows.append((n, ours, numpy_peer, bullet, peer_duration))
+    print(f"{'size':>6} | {'clothfold xpbd':>28} | {'numpy symplectic Euler':>34} | {'pybullet btSoftBody':>34}")
+    head = "s/s  substeps strain  ratio"
+    print(f"{'':>6} | {'s/s  substeps strain':>28} | {head:>34} | {head:>34}")
+
+    def cell(r: tuple[int, float, float, float] | None, base: float | None, note: str = "") -> str:
+        if r is None:
+            return f"{'not stable / not run' + note:>34}"
+        s, cost, worst, _ = r
+        ratio = f"{cost / base:7.1f}x" if base else ""
+        return f"{cost:8.4f} {s:5d} {worst:7.3f} {ratio:>8}{note}"
+
+    for n, ours, numpy_peer, bullet, peer_duration in rows:
+        base = ours[1] if ours else None
+        note = f" ({peer_duration:.0f}s)" if peer_duration < DURATION else ""
+        mine = f"{ours[1]:8.4f} {ours[0]:5d} {ours[2]:7.3f}" if ours else "not stable"
+        print(f"{n:>4}^2 | {mine:>28} | {cell(numpy_peer, base, note):>34} | {cell(bullet, base):>34}")
+    print(
+        "floors (issue 3): <= 0.01 s/s at 16^2, <= 0.09 at 32^2, <= 0.5 at 64^2; "
+        "MuJoCo and Warp/Newton: not installed, not run; pybullet at 64^2 not run (issue: 20.2 s/s)"
+    )
+
+
+if __name__ == "__main__":
+    main()

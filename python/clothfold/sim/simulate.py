@@ -1,0 +1,253 @@
+"""Running simulations: :func:`simulate`, :func:`simulate_many` and their :class:`SimResult`."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from clothfold import _core
+from clothfold._arrays import as_float_array
+from clothfold.exceptions import InvalidArgumentError
+from clothfold.sim.cloth import Cloth
+from clothfold.sim.scene import Grasp, Scene
+
+__all__ = ["DEFAULT_SUBSTEPS", "SimResult", "SimState", "SimStats", "simulate", "simulate_many"]
+
+Integrator = Literal["xpbd", "symplectic_euler"]
+Record = Literal["markers", "positions", "velocities"]
+
+#: Substeps per output frame when none are given: XPBD at 120 Hz needs few (chosen by the
+#: benchmark's strain criterion, see docs/readme/sim.md); the explicit reference needs many.
+DEFAULT_SUBSTEPS: dict[str, int] = {"xpbd": 8, "symplectic_euler": 200}
+
+
+@dataclass(frozen=True, eq=False)
+class SimState:
+    """Particle positions and velocities, ``(N, 3)`` each."""
+
+    positions: NDArray[np.float64]
+    velocities: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SimStats:
+    """Figures about a run.
+
+    Attributes:
+        substeps: substeps taken in all.
+        max_strain: largest structural-spring strain ``|d| / L - 1`` at any output frame.
+        contacts: particles touching the table or an obstacle at the last frame.
+        self_contacts: particle-triangle self-contacts at the last frame.
+        wall_time: wall-clock seconds (the only output that varies between identical runs).
+    """
+
+    substeps: int
+    max_strain: float
+    contacts: int
+    self_contacts: int
+    wall_time: float
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """The outcome of :func:`simulate`.
+
+    Attributes:
+        times: ``(T,)`` frame times from 0 (s).
+        markers: ``(T, K, 3)`` marker positions.
+        positions: ``(T, N, 3)`` particle positions if ``"positions"`` was recorded, else None.
+        velocities: ``(T, N, 3)`` particle velocities if recorded, else None.
+        final: the state after the last frame (to continue from with ``state=``).
+        stats: substeps, strain, contacts, wall time.
+    """
+
+    times: NDArray[np.float64]
+    markers: NDArray[np.float64] = field(repr=False)
+    positions: NDArray[np.float64] | None = field(repr=False)
+    velocities: NDArray[np.float64] | None = field(repr=False)
+    final: SimState = field(repr=False)
+    stats: SimStats
+
+
+def _spec(
+    cloth: Cloth,
+    scene: Scene,
+    grasps: Iterable[Grasp],
+    duration: float,
+    frame_rate: float,
+    record: Sequence[Record] | str,
+    substeps: int | None,
+    integrator: Integrator,
+    velocity_damping: float,
+    long_range_attachments: bool,
+    max_speed: float,
+    state: SimState | None,
+) -> dict[str, Any]:
+    if not isinstance(cloth, Cloth):
+        raise InvalidArgumentError("cloth: must be a clothfold.sim.Cloth", "cloth")
+    if not isinstance(scene, Scene):
+        raise InvalidArgumentError("scene: must be a clothfold.sim.Scene", "scene")
+    grasps = list(grasps)
+    if not all(isinstance(g, Grasp) for g in grasps):
+        raise InvalidArgumentError("grasps: must be clothfold.sim.Grasp instances", "grasps")
+    record = (record,) if isinstance(record, str) else tuple(record)
+    unknown = set(record) - {"markers", "positions", "velocities"}
+    if unknown:
+        raise InvalidArgumentError(f"record: unknown channels {sorted(unknown)}", "record")
+    if integrator not in DEFAULT_SUBSTEPS:
+        raise InvalidArgumentError(
+            f"integrator: must be one of {sorted(DEFAULT_SUBSTEPS)}, got {integrator!r}", "integrator"
+        )
+    steps = DEFAULT_SUBSTEPS[integrator] if substeps is None else substeps
+    if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
+        raise InvalidArgumentError(f"substeps: must be an int >= 1, got {substeps!r}", "substeps")
+    options: dict[str, Any] = {
+        "duration": duration,
+        "frame_rate": frame_rate,
+        "substeps": int(steps),
+        "integrator": integrator,
+        "velocity_damping": velocity_damping,
+        "long_range_attachments": bool(long_range_attachments),
+        "max_speed": max_speed,
+        "marker_triangles": cloth.markers.triangles,
+        "marker_weights": cloth.markers.weights,
+        "record_positions": "positions" in record,
+        "record_velocities": "velocities" in record,
+        "initial_positions": None if state is None else as_float_array("positions", state.positions),
+        "initial_velocities": None if state is None else as_float_array("velocities", state.velocities),
+    }
+    for name in ("duration", "frame_rate", "velocity_damping", "max_speed"):
+        try:
+            options[name] = float(options[name])
+        except (TypeError, ValueError) as exc:
+            raise InvalidArgumentError(f"{name}: must be a number, got {options[name]!r}", name) from exc
+    return {
+        "cloth": cloth.spec(),
+        "scene": scene.spec(),
+        "grasps": [g.spec() for g in grasps],
+        "options": options,
+    }
+
+
+def _result(raw: Mapping[str, Any]) -> SimResult:
+    return SimResult(
+        times=raw["times"],
+        markers=raw["markers"],
+        positions=raw["positions"],
+        velocities=raw["velocities"],
+        final=SimState(raw["final_positions"], raw["final_velocities"]),
+        stats=SimStats(**raw["stats"]),
+    )
+
+
+def simulate(
+    cloth: Cloth,
+    scene: Scene | None = None,
+    grasps: Iterable[Grasp] = (),
+    duration: float = 5.0,
+    frame_rate: float = 120.0,
+    record: Sequence[Record] | str = ("markers",),
+    *,
+    substeps: int | None = None,
+    integrator: Integrator = "xpbd",
+    velocity_damping: float = 0.0,
+    long_range_attachments: bool = True,
+    max_speed: float = 100.0,
+    state: SimState | None = None,
+) -> SimResult:
+    """Simulates ``cloth`` in ``scene`` for ``duration`` seconds, output at ``frame_rate``.
+
+    Frames are at ``k / frame_rate`` for ``k = 0 .. floor(duration * frame_rate)`` (so ``times``
+    starts at 0), each split into ``substeps`` steps of the chosen integrator: ``"xpbd"`` (the
+    production method: XPBD with one sweep per substep and long-range attachments to the held
+    particles) or ``"symplectic_euler"`` (the explicit reference, for validation; needs many
+    substeps). ``velocity_damping`` is a global rate (1/s), 0 by default. ``state`` starts from
+    a previous run's ``final`` instead of the rest shape at rest.
+
+    The native core runs with the GIL released. A state that turns non-finite, or a particle
+    faster than ``max_speed`` (m/s), raises :class:`clothfold.exceptions.SimulationError` with
+    the frame; bad arguments raise the matching ``clothfold.exceptions`` error naming them.
+
+    Example:
+        >>> import numpy as np
+        >>> from clothfold.sim import Cloth, Scene, Table, Grasp, simulate
+        >>> cloth = Cloth.grid(0.5, 0.5, 8, 8, mass=0.05, origin=(0, 0, 0.3))
+        >>> hold = Grasp(particles=[0, 7], path=np.repeat(cloth.positions[[0, 7]][None], 2, axis=0))
+        >>> result = simulate(cloth, Scene(table=Table(top=0.0)), [hold], duration=0.5)
+        >>> result.markers.shape
+        (61, 28, 3)
+    """
+    spec = _spec(
+        cloth,
+        Scene() if scene is None else scene,
+        grasps,
+        duration,
+        frame_rate,
+        record,
+        substeps,
+        integrator,
+        velocity_damping,
+        long_range_attachments,
+        max_speed,
+        state,
+    )
+    return _result(_core.simulate(spec))
+
+
+def simulate_many(runs: Iterable[Mapping[str, Any]]) -> list[SimResult]:
+    """Runs independent simulations in parallel (rayon, GIL released).
+
+    Each run is a mapping of :func:`simulate`'s arguments (``cloth``, ``scene``, ``grasps``,
+    ``duration``, …). Every result is bit-identical to running it alone; the first failure is
+    raised.
+    """
+    specs = []
+    for k, run in enumerate(runs):
+        if not isinstance(run, Mapping):
+            raise InvalidArgumentError(f"runs[{k}]: must be a mapping of simulate() arguments", "runs")
+        args = dict(run)
+        try:
+            cloth = args.pop("cloth")
+        except KeyError:
+            raise InvalidArgumentError(f"runs[{k}]: needs a 'cloth'", "runs") from None
+        specs.append(_spec_from_kwargs(cloth, args, k))
+    return [_result(r) for r in _core.simulate_many(specs)]
+
+
+def _spec_from_kwargs(cloth: Cloth, args: dict[str, Any], k: int) -> dict[str, Any]:
+    defaults: dict[str, Any] = {
+        "scene": None,
+        "grasps": (),
+        "duration": 5.0,
+        "frame_rate": 120.0,
+        "record": ("markers",),
+        "substeps": None,
+        "integrator": "xpbd",
+        "velocity_damping": 0.0,
+        "long_range_attachments": True,
+        "max_speed": 100.0,
+        "state": None,
+    }
+    unknown = set(args) - set(defaults)
+    if unknown:
+        raise InvalidArgumentError(f"runs[{k}]: unknown arguments {sorted(unknown)}", "runs")
+    a = {**defaults, **args}
+    scene = Scene() if a["scene"] is None else a["scene"]
+    return _spec(
+        cloth,
+        scene,
+        a["grasps"],
+        a["duration"],
+        a["frame_rate"],
+        a["record"],
+        a["substeps"],
+        a["integrator"],
+        a["velocity_damping"],
+        a["long_range_attachments"],
+        a["max_speed"],
+        a["state"],
+    )

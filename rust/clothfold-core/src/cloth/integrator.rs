@@ -1,0 +1,59 @@
+//! What the integrators share: the state, the choice of method and one substep's inputs.
+
+use nalgebra::Vector3;
+
+use crate::error::{Error, Result};
+
+/// The time-stepping method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integrator {
+    /// Extended position-based dynamics with one Gauss–Seidel sweep per substep ("small steps",
+    /// Macklin et al. 2016 and 2019) and long-range attachments: the production method.
+    Xpbd,
+    /// Explicit symplectic (semi-implicit) Euler on the force model: the reference for
+    /// validation; needs steps well below the springs' period.
+    SymplecticEuler,
+}
+
+impl Integrator {
+    /// Parses `"xpbd"` or `"symplectic_euler"`.
+    pub fn parse(name: &str) -> Result<Integrator> {
+        match name {
+            "xpbd" => Ok(Integrator::Xpbd),
+            "symplectic_euler" => Ok(Integrator::SymplecticEuler),
+            other => Err(Error::invalid(
+                "integrator",
+                format!("must be 'xpbd' or 'symplectic_euler', got {other:?}"),
+            )),
+        }
+    }
+}
+
+/// Particle positions and velocities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Positions (m).
+    pub x: Vec<Vector3<f64>>,
+    /// Velocities (m/s).
+    pub v: Vec<Vector3<f64>>,
+}
+
+/// The inputs of one substep that do not depend on the method.
+pub struct Substep<'a> {
+    /// Step length (s).
+    pub h: f64,
+    /// Gravity (m/s²).
+    pub gravity: Vector3<f64>,
+    /// External forces per particle (air), N.
+    pub external: &'a [Vector3<f64>],
+    /// Inverse masses; 0 for a held particle.
+    pub inv_mass: &'a [f64],
+    /// Held particles and where they are at the end of the substep.
+    pub targets: &'a [(usize, Vector3<f64>)],
+    /// Global velocity damping rate (1/s): `v ← v (1 − rate h)`.
+    pub velocity_damping: f64,
+}
+
+/// The contact stage: projects the predicted positions (first argument) out of the table,
+/// obstacles and other layers, given the positions at the start of the substep (second).
+pub type Collide<'a> = dyn FnMut(&mut [Vector3<f64>], &[Vector3<f64>]) + 'a;

@@ -1,0 +1,110 @@
+//! XPBD distance constraints with compliance and damping, one Gauss–Seidel sweep per substep.
+
+use nalgebra::Vector3;
+
+use crate::cloth::attachments::{project_tethers, Tether};
+use crate::cloth::integrator::{Collide, State, Substep};
+use crate::cloth::springs::Spring;
+
+/// The springs as XPBD constraints for a fixed step `h`, structure of arrays.
+pub struct Constraints {
+    ends: Vec<[u32; 2]>,
+    rest: Vec<f64>,
+    /// Time-scaled compliance α̃ = 1 / (k h²).
+    compliance: Vec<f64>,
+    /// Damping γ = α̃ β̃ / h = c / (k h), c the spring's damping coefficient.
+    damping: Vec<f64>,
+}
+
+impl Constraints {
+    /// Prepares `springs` for step length `h`.
+    pub fn new(springs: &[Spring], h: f64) -> Constraints {
+        Constraints {
+            ends: springs.iter().map(|s| [s.i as u32, s.j as u32]).collect(),
+            rest: springs.iter().map(|s| s.rest).collect(),
+            compliance: springs
+                .iter()
+                .map(|s| 1.0 / (s.stiffness * h * h))
+                .collect(),
+            damping: springs
+                .iter()
+                .map(|s| s.damping / (s.stiffness * h))
+                .collect(),
+        }
+    }
+}
+
+/// Scratch buffers reused across substeps.
+pub struct Scratch {
+    /// Predicted positions.
+    pub p: Vec<Vector3<f64>>,
+    /// Positions at the start of the substep.
+    pub x_prev: Vec<Vector3<f64>>,
+}
+
+impl Scratch {
+    /// Buffers for `n` particles.
+    pub fn new(n: usize) -> Scratch {
+        Scratch {
+            p: vec![Vector3::zeros(); n],
+            x_prev: vec![Vector3::zeros(); n],
+        }
+    }
+}
+
+/// One XPBD substep: predict, one sweep over the springs, the tethers, then `collide` (which
+/// projects the predicted positions out of obstacles and applies friction), then the velocity
+/// update `v = (p − x) / h`.
+pub fn step(
+    constraints: &Constraints,
+    tethers: &[Tether],
+    sub: &Substep<'_>,
+    state: &mut State,
+    scratch: &mut Scratch,
+    collide: &mut Collide<'_>,
+) {
+    let h = sub.h;
+    let keep = 1.0 - sub.velocity_damping * h;
+    for i in 0..state.x.len() {
+        let w = sub.inv_mass[i];
+        scratch.x_prev[i] = state.x[i];
+        if w > 0.0 {
+            let v = (state.v[i] + (sub.gravity + sub.external[i] * w) * h) * keep;
+            scratch.p[i] = state.x[i] + v * h;
+        } else {
+            scratch.p[i] = state.x[i];
+        }
+    }
+    for &(i, target) in sub.targets {
+        scratch.p[i] = target;
+    }
+    let (p, x_prev) = (&mut scratch.p, &scratch.x_prev);
+    let w = sub.inv_mass;
+    for c in 0..constraints.rest.len() {
+        let [i, j] = constraints.ends[c];
+        let (i, j) = (i as usize, j as usize);
+        let wsum = w[i] + w[j];
+        if wsum == 0.0 {
+            continue;
+        }
+        let d = p[j] - p[i];
+        let l = d.norm();
+        if l == 0.0 {
+            continue;
+        }
+        let n = d / l;
+        let gamma = constraints.damping[c];
+        let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
+        let dl = -(l - constraints.rest[c] + gamma * relative)
+            / ((1.0 + gamma) * wsum + constraints.compliance[c]);
+        p[i] -= n * (w[i] * dl);
+        p[j] += n * (w[j] * dl);
+    }
+    project_tethers(tethers, p);
+    collide(p, x_prev);
+    let inv_h = 1.0 / h;
+    for i in 0..state.x.len() {
+        state.v[i] = (p[i] - x_prev[i]) * inv_h;
+        state.x[i] = p[i];
+    }
+}

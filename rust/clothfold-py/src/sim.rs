@@ -1,0 +1,498 @@
+//! Bindings of `clothfold_core::cloth`: a simulation is described by a dict of plain values and
+//! float64 / int64 arrays (built by `clothfold.sim`), converted here, run with the GIL released.
+
+use clothfold_core::cloth::{
+    grid as core_grid, grid_springs, mesh_springs, simulate as core_simulate,
+    simulate_many as core_many, Air, Cloth, Grasp, Integrator, Job, Marker, Material, Mesh,
+    Obstacle, Options, Plane, Scene, Shape, SimOutput, Table,
+};
+use clothfold_core::Error;
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::arrays::{count, Borrowed};
+use crate::errors::{to_py, IntoPy};
+
+fn item<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    d.get_item(key)?.ok_or_else(|| {
+        to_py(Error::invalid(
+            key,
+            "missing from the simulation description",
+        ))
+    })
+}
+
+fn real(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
+    item(d, key)?
+        .extract::<f64>()
+        .map_err(|_| to_py(Error::invalid(key, "must be a number")))
+}
+
+fn flag(d: &Bound<'_, PyDict>, key: &str) -> PyResult<bool> {
+    item(d, key)?
+        .extract::<bool>()
+        .map_err(|_| to_py(Error::invalid(key, "must be a bool")))
+}
+
+fn optional<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+    let value = item(d, key)?;
+    Ok(if value.is_none() { None } else { Some(value) })
+}
+
+/// A float64 array: its values and shape, checked against `expected` (`None` = any extent).
+fn floats(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    expected: &[Option<usize>],
+    label: &str,
+) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    let b = Borrowed::new(name, obj)?;
+    clothfold_core::validate::shape(name, b.shape(), expected, label).py_err()?;
+    Ok((b.data().to_vec(), b.shape().to_vec()))
+}
+
+fn indices(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    expected: &[Option<usize>],
+    label: &str,
+) -> PyResult<(Vec<usize>, Vec<usize>)> {
+    let a = obj
+        .cast::<PyArrayDyn<i64>>()
+        .map_err(|_| to_py(Error::invalid(name, "must be an int64 numpy array")))?
+        .readonly();
+    let shape = a.shape().to_vec();
+    clothfold_core::validate::shape(name, &shape, expected, label).py_err()?;
+    let mut out = Vec::with_capacity(a.len());
+    for &v in a.as_array().iter() {
+        out.push(count(name, v)?);
+    }
+    Ok((out, shape))
+}
+
+fn rows3(flat: &[f64]) -> Vec<[f64; 3]> {
+    flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+fn material(d: &Bound<'_, PyDict>) -> PyResult<Material> {
+    Ok(Material {
+        stretch: real(d, "stretch")?,
+        shear: real(d, "shear")?,
+        bending: real(d, "bending")?,
+        damping_time: real(d, "damping_time")?,
+    })
+}
+
+fn cloth(d: &Bound<'_, PyDict>) -> PyResult<Cloth> {
+    let (v, _) = floats(
+        &item(d, "vertices")?,
+        "vertices",
+        &[None, Some(3)],
+        "(N, 3)",
+    )?;
+    let (t, _) = indices(
+        &item(d, "triangles")?,
+        "triangles",
+        &[None, Some(3)],
+        "(F, 3)",
+    )?;
+    let mesh = Mesh::new(&v, &t, real(d, "areal_density")?).py_err()?;
+    let m = material(d)?;
+    let springs = match optional(d, "grid")? {
+        None => mesh_springs(&mesh, &m),
+        Some(g) => {
+            let (nx, ny): (usize, usize) = g
+                .extract()
+                .map_err(|_| to_py(Error::invalid("grid", "must be (nx, ny)")))?;
+            grid_springs(&mesh, nx, ny, &m)
+        }
+    }
+    .py_err()?;
+    Ok(Cloth {
+        mesh,
+        springs,
+        thickness: real(d, "thickness")?,
+    })
+}
+
+fn table(d: &Bound<'_, PyDict>) -> PyResult<Table> {
+    let extent = match optional(d, "extent")? {
+        None => None,
+        Some(e) => {
+            let (e, _) = floats(&e, "extent", &[Some(4)], "(4,)")?;
+            Some([e[0], e[1], e[2], e[3]])
+        }
+    };
+    Ok(Table {
+        top: real(d, "top")?,
+        static_friction: real(d, "friction")?,
+        kinetic_friction: real(d, "kinetic_friction")?,
+        extent,
+    })
+}
+
+fn air(d: &Bound<'_, PyDict>) -> PyResult<Air> {
+    let (v, _) = floats(
+        &item(d, "velocity")?,
+        "velocity",
+        &[None, Some(3)],
+        "(T, 3)",
+    )?;
+    Ok(Air {
+        density: real(d, "density")?,
+        drag: real(d, "drag")?,
+        lift: real(d, "lift")?,
+        velocity: rows3(&v),
+    })
+}
+
+fn obstacle(d: &Bound<'_, PyDict>, k: usize) -> PyResult<Obstacle> {
+    let kind: String = item(d, "kind")?.extract()?;
+    let arg = format!("obstacles[{k}]");
+    let size = || -> PyResult<Vec<f64>> {
+        Ok(floats(&item(d, "size")?, &format!("{arg}.size"), &[None], "(S,)")?.0)
+    };
+    let need = |s: &[f64], n: usize| -> PyResult<()> {
+        if s.len() == n {
+            Ok(())
+        } else {
+            Err(to_py(Error::shape(
+                &format!("{arg}.size"),
+                format!("({n},)"),
+                format!("({},)", s.len()),
+            )))
+        }
+    };
+    let shape = match kind.as_str() {
+        "capsule" => {
+            let s = size()?;
+            need(&s, 2)?;
+            Shape::Capsule {
+                radius: s[0],
+                length: s[1],
+            }
+        }
+        "box" => {
+            let s = size()?;
+            need(&s, 3)?;
+            Shape::Cuboid {
+                half_extents: [s[0], s[1], s[2]],
+            }
+        }
+        "sphere" => {
+            let s = size()?;
+            need(&s, 1)?;
+            Shape::Ball { radius: s[0] }
+        }
+        "convex_hull" => {
+            let (p, _) = floats(
+                &item(d, "points")?,
+                &format!("{arg}.points"),
+                &[None, Some(3)],
+                "(P, 3)",
+            )?;
+            Shape::ConvexHull { points: rows3(&p) }
+        }
+        "trimesh" => {
+            let (p, _) = floats(
+                &item(d, "points")?,
+                &format!("{arg}.points"),
+                &[None, Some(3)],
+                "(P, 3)",
+            )?;
+            let (t, _) = indices(
+                &item(d, "triangles")?,
+                &format!("{arg}.triangles"),
+                &[None, Some(3)],
+                "(F, 3)",
+            )?;
+            let tris = t
+                .chunks_exact(3)
+                .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32])
+                .collect();
+            Shape::TriMesh {
+                vertices: rows3(&p),
+                triangles: tris,
+            }
+        }
+        other => {
+            return Err(to_py(Error::invalid(
+                &format!("{arg}.kind"),
+                format!("must be capsule, box, sphere, convex_hull or trimesh, got {other:?}"),
+            )))
+        }
+    };
+    let (poses, _) = floats(
+        &item(d, "poses")?,
+        &format!("{arg}.poses"),
+        &[None, Some(7)],
+        "(T, 7)",
+    )?;
+    let poses = poses
+        .chunks_exact(7)
+        .map(|c| [c[0], c[1], c[2], c[3], c[4], c[5], c[6]])
+        .collect();
+    Ok(Obstacle {
+        shape,
+        poses,
+        friction: real(d, "friction")?,
+    })
+}
+
+fn grasp(d: &Bound<'_, PyDict>, k: usize) -> PyResult<Grasp> {
+    let (particles, _) = indices(
+        &item(d, "particles")?,
+        &format!("grasps[{k}].particles"),
+        &[None],
+        "(n,)",
+    )?;
+    let (path, shape) = floats(
+        &item(d, "path")?,
+        &format!("grasps[{k}].path"),
+        &[None, None, Some(3)],
+        "(T, P, 3)",
+    )?;
+    let release = match optional(d, "release")? {
+        None => None,
+        Some(r) => Some(r.extract::<f64>()?),
+    };
+    Ok(Grasp {
+        particles,
+        path: rows3(&path),
+        rows: shape[0],
+        points: shape[1],
+        start: real(d, "start")?,
+        release,
+    })
+}
+
+fn dict_list<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let list = item(d, key)?;
+    let list = list
+        .cast::<PyList>()
+        .map_err(|_| to_py(Error::invalid(key, "must be a list")))?;
+    list.iter()
+        .map(|x| {
+            x.cast_into::<PyDict>()
+                .map_err(|_| to_py(Error::invalid(key, "must hold dicts")))
+        })
+        .collect()
+}
+
+fn job(spec: &Bound<'_, PyAny>) -> PyResult<Job> {
+    let d = spec
+        .cast::<PyDict>()
+        .map_err(|_| to_py(Error::invalid("spec", "must be a dict")))?;
+    let cloth = cloth(&item(d, "cloth")?.cast_into::<PyDict>()?)?;
+    let sd = item(d, "scene")?.cast_into::<PyDict>()?;
+    let (g, _) = floats(&item(&sd, "gravity")?, "gravity", &[Some(3)], "(3,)")?;
+    let scene = Scene {
+        gravity: [g[0], g[1], g[2]],
+        table: optional(&sd, "table")?
+            .map(|t| table(&t.cast_into::<PyDict>()?))
+            .transpose()?,
+        air: optional(&sd, "air")?
+            .map(|a| air(&a.cast_into::<PyDict>()?))
+            .transpose()?,
+        obstacles: dict_list(&sd, "obstacles")?
+            .iter()
+            .enumerate()
+            .map(|(k, o)| obstacle(o, k))
+            .collect::<PyResult<_>>()?,
+        self_collision: flag(&sd, "self_collision")?,
+    };
+    let grasps = dict_list(d, "grasps")?
+        .iter()
+        .enumerate()
+        .map(|(k, g)| grasp(g, k))
+        .collect::<PyResult<_>>()?;
+    let od = item(d, "options")?.cast_into::<PyDict>()?;
+    let (mt, _) = indices(&item(&od, "marker_triangles")?, "markers", &[None], "(K,)")?;
+    let (mw, _) = floats(
+        &item(&od, "marker_weights")?,
+        "markers",
+        &[Some(mt.len()), Some(3)],
+        "(K, 3)",
+    )?;
+    let markers = mt
+        .iter()
+        .zip(mw.chunks_exact(3))
+        .map(|(&t, w)| Marker {
+            triangle: t,
+            weights: [w[0], w[1], w[2]],
+        })
+        .collect();
+    let state = |key: &str| -> PyResult<Option<Vec<f64>>> {
+        optional(&od, key)?
+            .map(|a| {
+                Ok(floats(
+                    &a,
+                    key.trim_start_matches("initial_"),
+                    &[None, Some(3)],
+                    "(N, 3)",
+                )?
+                .0)
+            })
+            .transpose()
+    };
+    let substeps: i64 = item(&od, "substeps")?.extract()?;
+    let options = Options {
+        duration: real(&od, "duration")?,
+        frame_rate: real(&od, "frame_rate")?,
+        substeps: count("substeps", substeps)?,
+        integrator: Integrator::parse(&item(&od, "integrator")?.extract::<String>()?).py_err()?,
+        velocity_damping: real(&od, "velocity_damping")?,
+        long_range_attachments: flag(&od, "long_range_attachments")?,
+        max_speed: real(&od, "max_speed")?,
+        markers,
+        record_positions: flag(&od, "record_positions")?,
+        record_velocities: flag(&od, "record_velocities")?,
+        initial_positions: state("initial_positions")?,
+        initial_velocities: state("initial_velocities")?,
+    };
+    Ok(Job {
+        cloth,
+        scene,
+        grasps,
+        options,
+    })
+}
+
+fn stack<'py>(py: Python<'py>, data: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
+    Ok(PyArray1::from_vec(py, data).reshape(shape)?.into_any())
+}
+
+fn output<'py>(py: Python<'py>, r: SimOutput, n: usize, k: usize) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let t = r.frames;
+    d.set_item("times", PyArray1::from_vec(py, r.times))?;
+    d.set_item("markers", stack(py, r.markers, &[t, k, 3])?)?;
+    d.set_item(
+        "positions",
+        r.positions.map(|p| stack(py, p, &[t, n, 3])).transpose()?,
+    )?;
+    d.set_item(
+        "velocities",
+        r.velocities.map(|p| stack(py, p, &[t, n, 3])).transpose()?,
+    )?;
+    let flat =
+        |v: &[nalgebra::Vector3<f64>]| v.iter().flat_map(|p| [p.x, p.y, p.z]).collect::<Vec<f64>>();
+    d.set_item(
+        "final_positions",
+        stack(py, flat(&r.final_state.x), &[n, 3])?,
+    )?;
+    d.set_item(
+        "final_velocities",
+        stack(py, flat(&r.final_state.v), &[n, 3])?,
+    )?;
+    let s = PyDict::new(py);
+    s.set_item("substeps", r.stats.substeps)?;
+    s.set_item("max_strain", r.stats.max_strain)?;
+    s.set_item("contacts", r.stats.contacts)?;
+    s.set_item("self_contacts", r.stats.self_contacts)?;
+    s.set_item("wall_time", r.stats.wall_time)?;
+    d.set_item("stats", s)?;
+    Ok(d)
+}
+
+/// Runs one simulation described by `spec` (see `clothfold.sim`); returns a dict of arrays.
+#[pyfunction]
+fn simulate<'py>(py: Python<'py>, spec: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    let j = job(spec)?;
+    let (n, k) = (j.cloth.mesh.len(), j.options.markers.len());
+    let r = py
+        .detach(|| core_simulate(&j.cloth, &j.scene, &j.grasps, &j.options))
+        .py_err()?;
+    output(py, r, n, k)
+}
+
+/// Runs independent simulations in parallel with the GIL released; raises the first failure.
+#[pyfunction]
+fn simulate_many<'py>(
+    py: Python<'py>,
+    specs: &Bound<'py, PyList>,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let jobs: Vec<Job> = specs.iter().map(|s| job(&s)).collect::<PyResult<_>>()?;
+    let results = py.detach(|| core_many(&jobs));
+    let mut out = Vec::with_capacity(jobs.len());
+    for (j, r) in jobs.iter().zip(results) {
+        out.push(output(
+            py,
+            r.py_err()?,
+            j.cloth.mesh.len(),
+            j.options.markers.len(),
+        )?);
+    }
+    Ok(out)
+}
+
+/// Vertices `(nx ny, 3)` and triangles `(F, 3)` of a grid sheet.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn cloth_grid<'py>(
+    py: Python<'py>,
+    width: f64,
+    height: f64,
+    nx: i64,
+    ny: i64,
+    origin: [f64; 3],
+    plane: &str,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let (nx, ny) = (count("nx", nx)?, count("ny", ny)?);
+    let (v, t) =
+        core_grid(width, height, nx, ny, origin, Plane::parse(plane).py_err()?).py_err()?;
+    let f = t.len() / 3;
+    let t: Vec<i64> = t.into_iter().map(|i| i as i64).collect();
+    Ok((
+        stack(py, v, &[nx * ny, 3])?,
+        PyArray1::from_vec(py, t).reshape([f, 3])?.into_any(),
+    ))
+}
+
+/// The particle masses and springs the simulator builds for a cloth description: a dict with
+/// `mass (N,)`, `pairs (S, 2)`, `rest (S,)`, `stiffness (S,)`, `damping (S,)`, `kinds (S,)`.
+#[pyfunction]
+fn cloth_springs<'py>(
+    py: Python<'py>,
+    cloth_spec: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = cloth_spec
+        .cast::<PyDict>()
+        .map_err(|_| to_py(Error::invalid("cloth", "must be a dict")))?;
+    let c = cloth(d)?;
+    let out = PyDict::new(py);
+    let s = &c.springs;
+    out.set_item("mass", PyArray1::from_vec(py, c.mesh.mass.clone()))?;
+    let pairs: Vec<i64> = s.iter().flat_map(|x| [x.i as i64, x.j as i64]).collect();
+    out.set_item(
+        "pairs",
+        PyArray1::from_vec(py, pairs).reshape([s.len(), 2])?,
+    )?;
+    out.set_item(
+        "rest",
+        PyArray1::from_vec(py, s.iter().map(|x| x.rest).collect()),
+    )?;
+    out.set_item(
+        "stiffness",
+        PyArray1::from_vec(py, s.iter().map(|x| x.stiffness).collect()),
+    )?;
+    out.set_item(
+        "damping",
+        PyArray1::from_vec(py, s.iter().map(|x| x.damping).collect()),
+    )?;
+    out.set_item(
+        "kinds",
+        PyArray1::from_vec(py, s.iter().map(|x| x.kind.code()).collect()),
+    )?;
+    Ok(out)
+}
+
+/// Adds this module's functions to `clothfold._core`.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
+    m.add_function(wrap_pyfunction!(cloth_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(cloth_springs, m)?)?;
+    Ok(())
+}

@@ -64,6 +64,7 @@ bench: build $(BENCH_STAMP)
 	$(PY) benches/robot_bench.py
 	$(PY) benches/robot_accuracy.py
 	$(PY) benches/mocap_clean.py
+	$(PY) benches/sim_bench.py
 
 clean:
 	rm -rf $(VENV) target

@@ -1,6 +1,6 @@
 """Type stubs of the native module ``clothfold._core`` (hand-written; checked by stubtest)."""
 
-from typing import final
+from typing import Any, final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -9,6 +9,8 @@ __all__ = [
     "IcpResult",
     "__version__",
     "clean",
+    "cloth_grid",
+    "cloth_springs",
     "fill_edges",
     "fill_pca",
     "fill_spline",
@@ -20,6 +22,8 @@ __all__ = [
     "resample",
     "resample_at",
     "ring_permutations",
+    "simulate",
+    "simulate_many",
     "to_fixed",
     "towel_edges",
     "track_markers",
@@ -162,3 +166,11 @@ def resample(
     times: NDArray[np.float64], values: NDArray[np.float64], rate: float, method: str
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 def to_fixed(times: NDArray[np.float64], values: NDArray[np.float64], n: int, method: str) -> NDArray[np.float64]: ...
+# --- cloth simulator (clothfold.sim builds the description dicts) ---------------------------
+
+def simulate(spec: dict[str, Any]) -> dict[str, Any]: ...
+def simulate_many(specs: list[dict[str, Any]]) -> list[dict[str, Any]]: ...
+def cloth_grid(
+    width: float, height: float, nx: int, ny: int, origin: list[float], plane: str
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]: ...
+def cloth_springs(cloth_spec: dict[str, Any]) -> dict[str, Any]: ...

@@ -8,6 +8,7 @@ mod errors;
 mod mocap;
 mod registration;
 mod trajectory;
+mod sim;
 
 /// The module's functions and classes, one `register` per concern.
 #[pymodule]
@@ -16,5 +17,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     registration::register(m)?;
     mocap::register(m)?;
     trajectory::register(m)?;
+    sim::register(m)?;
     Ok(())
 }

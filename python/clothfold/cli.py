@@ -68,6 +68,17 @@ def _clean(args: argparse.Namespace) -> int:
     return 0
 
 
+def _demos(args: argparse.Namespace) -> int:
+    from clothfold.tasks.towel.record import record_demonstrations
+
+    rec = record_demonstrations(args.out, args.n, seed=args.seed, progress=not args.quiet)
+    print(
+        f"{len(rec.names)} demonstrations ({rec.attempts} motions tried) captured with {rec.ghosts} ghosts and "
+        f"{rec.missing_samples} missing samples -> {rec.directory}"
+    )
+    return 0 if len(rec.names) == args.n else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(prog="clothfold", description=__doc__.splitlines()[0])
@@ -85,6 +96,12 @@ def build_parser() -> argparse.ArgumentParser:
     cl.add_argument("--max-gap", type=int, default=120, help="longest gap (frames) PCA fills")
     cl.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     cl.set_defaults(func=_clean)
+    dm = sub.add_parser("demos", help="synthesise towel-fold demonstrations and capture them to C3D")
+    dm.add_argument("--n", type=int, default=80, help="successful demonstrations to keep (default 80)")
+    dm.add_argument("--seed", type=int, default=0)
+    dm.add_argument("--out", type=Path, required=True, help="directory for the C3D and npz files")
+    dm.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    dm.set_defaults(func=_demos)
     return parser
 
 

@@ -7,8 +7,8 @@ mod arrays;
 mod errors;
 mod mocap;
 mod registration;
-mod trajectory;
 mod sim;
+mod trajectory;
 
 /// The module's functions and classes, one `register` per concern.
 #[pymodule]

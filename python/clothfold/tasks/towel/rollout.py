@@ -1,0 +1,169 @@
+"""One robot rollout of the towel fold, end to end (the architecture's rollout flow):
+
+θ (150 × 7) → gripper targets at 120 Hz → robot IK (reach, limits, speed, collisions)
+  → the grippers' achieved paths and the robot's link poses
+  → the cloth simulator (towel held at the achieved paths, table and robot body colliding)
+  → 28 markers at 120 Hz → observed through the simulated capture and cleaning (or exactly)
+  → O (150 × 85) → the reward of Algorithm 1 against the training final frames.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from clothfold.exceptions import ClothfoldError, InvalidArgumentError
+from clothfold.mocap import clean
+from clothfold.mocap.capture import CaptureConfig, capture
+from clothfold.registration import reward
+from clothfold.robot import Robot
+from clothfold.robot.trajectory import JointTrajectory, solve_trajectory
+from clothfold.sim import Grasp, simulate
+from clothfold.tasks.towel.demonstrator import TowelTask
+from clothfold.trajectory import FIXED_FRAMES, resample_at, to_fixed
+
+__all__ = ["ACTION_CHANNELS", "Rollout", "RolloutConfig", "action_hands", "execute"]
+
+#: Channels of one action frame: t, left xyz, right xyz.
+ACTION_CHANNELS = 7
+
+
+@dataclass(frozen=True)
+class RolloutConfig:
+    """How a rollout is executed and observed.
+
+    Attributes:
+        observe: ``"capture"`` (as in the paper: the markers go through the simulated capture and
+            the cleaning) or ``"exact"`` (the simulator's markers).
+        ik_method: ``"numerical"`` (PyBullet IK) or ``"analytic"`` (closed-form WAM IK).
+        orientation: gripper orientation for the IK (``"down"``: pinch pointing down).
+        robot_body: whether the robot's links collide with the towel.
+        max_jump: the cleaning's matching gate, m (the towel moves fast during the swing).
+        capture: the capture system's settings; the towel's markers sit on its rim, so they are
+            seen from both sides (``one_sided=False``).
+    """
+
+    observe: Literal["capture", "exact"] = "capture"
+    ik_method: Literal["numerical", "analytic"] = "numerical"
+    orientation: str | None = "down"
+    robot_body: bool = True
+    max_jump: float = 0.04
+    capture: CaptureConfig = field(default_factory=lambda: CaptureConfig(one_sided=False))
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """Everything one rollout produced.
+
+    Attributes:
+        action: ``(150, 7)`` the executed action θ.
+        times: ``(T,)`` s at the task's frame rate.
+        targets: ``(T, 2, 3)`` the gripper targets; ``achieved`` what the robot did.
+        trajectory: the IK result (joint angles, reach, slowed frames, collisions).
+        markers: ``(T, 28, 3)`` the simulator's markers; ``observed`` as the capture saw them.
+        observation: ``(150, 85)`` the fixed-length observation O.
+        reward: Algorithm 1's reward; ``fold_quality``: ground truth (0-1).
+        final_positions: ``(N, 3)`` the towel's particles at the end.
+    """
+
+    action: NDArray[np.float64] = field(repr=False)
+    times: NDArray[np.float64] = field(repr=False)
+    targets: NDArray[np.float64] = field(repr=False)
+    achieved: NDArray[np.float64] = field(repr=False)
+    trajectory: JointTrajectory = field(repr=False)
+    markers: NDArray[np.float64] = field(repr=False)
+    observed: NDArray[np.float64] = field(repr=False)
+    observation: NDArray[np.float64] = field(repr=False)
+    reward: float
+    fold_quality: float
+    final_positions: NDArray[np.float64] = field(repr=False)
+
+    @property
+    def reachable_fraction(self) -> float:
+        """Share of frames and arms the robot reached."""
+        return float(self.trajectory.reachable.mean())
+
+
+def action_hands(action: ArrayLike, frame_rate: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The gripper targets ``(times (T,), hands (T, 2, 3))`` of a fixed-length action ``(150, 7)``
+    (or flat ``(1050,)``), resampled at ``frame_rate`` from 0 to its duration."""
+    a = np.asarray(action, dtype=np.float64).reshape(-1, ACTION_CHANNELS)
+    if a.shape[0] < 2 or not np.all(np.isfinite(a)):
+        raise InvalidArgumentError("action: needs >= 2 finite frames of [t, left xyz, right xyz]", "action")
+    t = a[:, 0] - a[0, 0]
+    if np.any(np.diff(t) <= 0):
+        raise InvalidArgumentError("action: its time channel must increase", "action")
+    times = np.arange(int(np.floor(t[-1] * frame_rate + 1e-9)) + 1) / frame_rate
+    hands = resample_at(t, a[:, 1:], times, method="cubic").reshape(-1, 2, 3)
+    return times, hands
+
+
+def execute(
+    task: TowelTask,
+    robot: Robot,
+    action: ArrayLike,
+    training_finals: ArrayLike,
+    *,
+    rng: np.random.Generator,
+    config: RolloutConfig | None = None,
+) -> Rollout:
+    """Executes ``action`` on ``robot`` in the simulated scene and rewards it against
+    ``training_finals (S, 28, 3)``. Reach and speed failures are part of the result (the towel
+    follows what the grippers really did); a capture that cannot be cleaned raises
+    :class:`ClothfoldError`."""
+    config = config or RolloutConfig()
+    times, targets = action_hands(action, task.frame_rate)
+    traj = solve_trajectory(robot, targets, times, orientation=config.orientation, method=config.ik_method, rng=rng)
+    cloth = task.cloth()
+    scene = task.scene()
+    if config.robot_body:
+        grips = {f"{side}_grip" for side in ("left", "right")} | {f"{side}_hand" for side in ("left", "right")}
+        bodies = [b for b in robot.collision_bodies(traj.link_poses) if b.name.split("#")[0] not in grips]
+        scene = scene.with_robot(bodies)
+    # The towel's held corners follow the grippers' real paths, offset as at the start.
+    start = cloth.positions[task.held]
+    path = traj.achieved - traj.achieved[0] + start
+    result = simulate(
+        cloth,
+        scene,
+        [Grasp(particles=task.held, path=path)],
+        duration=float(times[-1]),
+        frame_rate=task.frame_rate,
+        record=("markers", "positions"),
+        substeps=task.substeps,
+    )
+    assert result.positions is not None
+    if config.observe == "exact":
+        observed = result.markers
+    else:
+        cap = capture(
+            result.times,
+            result.markers,
+            vertices=result.positions,
+            triangles=cloth.triangles,
+            config=config.capture,
+            rng=rng,
+        )
+        cleaned = clean(cap.recording, n_markers=result.markers.shape[1], max_jump=config.max_jump)
+        observed = cleaned.recording.points
+        if not np.all(np.isfinite(observed[-1])):
+            raise ClothfoldError("the rollout's final frame could not be rebuilt from the capture")
+    observation = to_fixed(result.times, observed, n=FIXED_FRAMES)
+    final = observation[-1, 1:].reshape(-1, 3)
+    r = reward(training_finals, final)
+    return Rollout(
+        action=np.asarray(action, dtype=np.float64).reshape(-1, ACTION_CHANNELS),
+        times=result.times,
+        targets=targets,
+        achieved=traj.achieved,
+        trajectory=traj,
+        markers=result.markers,
+        observed=observed,
+        observation=observation,
+        reward=r,
+        fold_quality=task.quality(cloth, result.positions[-1]),
+        final_positions=result.positions[-1],
+    )

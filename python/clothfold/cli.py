@@ -79,6 +79,25 @@ def _demos(args: argparse.Namespace) -> int:
     return 0 if len(rec.names) == args.n else 1
 
 
+def _towel_learn(args: argparse.Namespace) -> int:
+    from clothfold.exceptions import ClothfoldError
+    from clothfold.learn import PowerConfig
+    from clothfold.tasks.towel.learning import LearnConfig, learn, load_training_set
+
+    try:
+        training = load_training_set(args.demos)
+        config = LearnConfig(power=PowerConfig(max_rollouts=args.max_rollouts))
+        summary = learn(training, seed=args.seed, out=args.out, config=config)
+    except ClothfoldError as exc:
+        print(f"clothfold towel learn: {exc}", file=sys.stderr)
+        return 2
+    print(
+        f"{len(summary['rollouts'])} rollouts, best reward {summary['best_reward']:.4f}, "
+        f"converged at {summary['converged_at']}, final fold quality {summary['final_fold_quality']:.3f} -> {args.out}"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(prog="clothfold", description=__doc__.splitlines()[0])
@@ -102,6 +121,13 @@ def build_parser() -> argparse.ArgumentParser:
     dm.add_argument("--out", type=Path, required=True, help="directory for the C3D and npz files")
     dm.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     dm.set_defaults(func=_demos)
+    towel = sub.add_parser("towel", help="the towel momentum fold").add_subparsers(dest="towel", required=True)
+    tl = towel.add_parser("learn", help="explore, expand and reinforce from recorded demonstrations")
+    tl.add_argument("--demos", type=Path, required=True, help="directory written by 'clothfold demos'")
+    tl.add_argument("--seed", type=int, default=0)
+    tl.add_argument("--out", type=Path, required=True, help="run directory (summary.json, rollouts)")
+    tl.add_argument("--max-rollouts", type=int, default=30, help="reinforcement rollouts at most")
+    tl.set_defaults(func=_towel_learn)
     return parser
 
 

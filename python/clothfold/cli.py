@@ -7,22 +7,22 @@ Each capability adds its own subcommand here.
 from __future__ import annotations
 
 import argparse
-import runpy
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 __all__ = ["build_parser", "main"]
 
-_EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
+def _demo(args: argparse.Namespace) -> int:
+    from clothfold.tasks.towel.pipeline import run_main_job
 
-def _demo(_: argparse.Namespace) -> int:
-    script = _EXAMPLES / "registration" / "align_towel.py"
-    if not script.exists():
-        print(f"clothfold demo: {script} not found (run it from a source checkout)", file=sys.stderr)
-        return 2
-    runpy.run_path(str(script), run_name="__main__")
+    r = run_main_job(args.out, n_demos=args.n, seed=args.seed, progress=not args.quiet)
+    print(
+        f"main job: {r['demonstrations']} demonstrations ({r['usable_after_cleaning']} usable after cleaning), "
+        f"{r['rollouts']} rollouts, best reward {r['best_reward']:.4f}, best fold quality "
+        f"{r['best_fold_quality']:.3f}, converged at {r['converged_at']}, {r['seconds']['total']:.0f} s -> {args.out}"
+    )
     return 0
 
 
@@ -98,11 +98,23 @@ def _towel_learn(args: argparse.Namespace) -> int:
     return 0
 
 
+def _towel_regressors(args: argparse.Namespace) -> int:
+    from clothfold.tasks.towel.pipeline import regressor_figure_job
+
+    for row in regressor_figure_job(args.demos, args.out, seed=args.seed):
+        print(f"{row['name']:8} {row['inputs']:8} {row['mean_error_cm']:8.3f} cm {row['train_ms']:10.1f} ms")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(prog="clothfold", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="run the main job on its embedded defaults")
+    demo.add_argument("--out", type=Path, default=Path("runs/demo"))
+    demo.add_argument("--n", type=int, default=80, help="demonstrations (default 80)")
+    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     demo.set_defaults(func=_demo)
     cl = sub.add_parser("clean", help="clean a raw C3D capture: labels, ghosts, gaps")
     cl.add_argument("input", type=Path, help="raw capture (.c3d)")
@@ -128,6 +140,11 @@ def build_parser() -> argparse.ArgumentParser:
     tl.add_argument("--out", type=Path, required=True, help="run directory (summary.json, rollouts)")
     tl.add_argument("--max-rollouts", type=int, default=30, help="reinforcement rollouts at most")
     tl.set_defaults(func=_towel_learn)
+    tr = towel.add_parser("regressors", help="Fig. 5: NN, RBF, nu-SVR, eps-SVR for O -> theta")
+    tr.add_argument("--demos", type=Path, required=True)
+    tr.add_argument("--out", type=Path, required=True, help="PNG (a .json beside it)")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.set_defaults(func=_towel_regressors)
     return parser
 
 

@@ -1,5 +1,6 @@
 """Figures (matplotlib, Agg backend): the towel paper's figures and the project's diagnostics."""
 
 from clothfold.viz.mocap import edge_reconstruction_figure, gap_timeline_figure, ghosts_figure
+from clothfold.viz.towel import regressors_figure, rewards_figure
 
-__all__ = ["edge_reconstruction_figure", "gap_timeline_figure", "ghosts_figure"]
+__all__ = ["edge_reconstruction_figure", "gap_timeline_figure", "ghosts_figure", "regressors_figure", "rewards_figure"]

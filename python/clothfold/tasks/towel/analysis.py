@@ -48,30 +48,59 @@ class RegressorScore:
 
 
 class _Scaled:
-    """A regressor fitted to standardised targets (SVR and MLP need comparable output scales)."""
+    """A regressor fitted to standardised targets (SVR and MLP need comparable output scales),
+    and optionally standardised inputs (the MLP)."""
 
-    def __init__(self, model: object) -> None:
+    def __init__(self, model: object, scale_inputs: bool = False) -> None:
         self.model = model
         self.scaler = StandardScaler()
+        self.inputs = StandardScaler() if scale_inputs else None
+
+    def _x(self, x: NDArray[np.float64], fit: bool) -> NDArray[np.float64]:
+        if self.inputs is None:
+            return x
+        return self.inputs.fit_transform(x) if fit else self.inputs.transform(x)
 
     def fit(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> _Scaled:
-        self.model.fit(x, self.scaler.fit_transform(y))  # type: ignore[attr-defined]
+        self.model.fit(self._x(x, True), self.scaler.fit_transform(y))  # type: ignore[attr-defined]
         return self
 
     def predict(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        return self.scaler.inverse_transform(self.model.predict(x))  # type: ignore[attr-defined]
+        return self.scaler.inverse_transform(self.model.predict(self._x(x, False)))  # type: ignore[attr-defined]
+
+
+class _PrecomputedRBF:
+    """An SVR per output on one shared RBF Gram matrix (``gamma = 1 / (D var(x))``, scikit-learn's
+    "scale"): the kernel of the inputs is computed once rather than once per output."""
+
+    def __init__(self, make: Callable[[], object]) -> None:
+        self.model = MultiOutputRegressor(make())  # type: ignore[arg-type]
+
+    def _gram(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        d2 = np.sum(x**2, 1)[:, None] + np.sum(self.x**2, 1)[None, :] - 2 * x @ self.x.T
+        return np.exp(-self.gamma * np.maximum(d2, 0.0))
+
+    def fit(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> _PrecomputedRBF:
+        self.x = x
+        self.gamma = 1.0 / (x.shape[1] * max(float(x.var()), 1e-300))
+        self.model.fit(self._gram(x), y)
+        return self
+
+    def predict(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.model.predict(self._gram(x))
 
 
 def _nn(seed: int) -> _Scaled:
-    return _Scaled(MLPRegressor(hidden_layer_sizes=(64,), max_iter=3000, tol=1e-6, random_state=seed))
+    mlp = MLPRegressor(hidden_layer_sizes=(64,), max_iter=1000, alpha=1e-3, tol=1e-5, random_state=seed)
+    return _Scaled(mlp, scale_inputs=True)
 
 
 def _nu_svr(seed: int) -> _Scaled:
-    return _Scaled(MultiOutputRegressor(NuSVR(C=10.0, nu=0.5, gamma="scale")))
+    return _Scaled(_PrecomputedRBF(lambda: NuSVR(C=10.0, nu=0.5, kernel="precomputed")))
 
 
 def _eps_svr(seed: int) -> _Scaled:
-    return _Scaled(MultiOutputRegressor(SVR(C=10.0, epsilon=0.01, gamma="scale")))
+    return _Scaled(_PrecomputedRBF(lambda: SVR(C=10.0, epsilon=0.01, kernel="precomputed")))
 
 
 def _rbf(seed: int) -> RBFRegressor:

@@ -336,3 +336,23 @@ def test_a_path_that_crosses_the_hands_reports_arm_arm_collisions() -> None:
         assert all({c.link_a.split("_")[0], c.link_b.split("_")[0]} == {"left", "right"} for c in result.collisions)
         assert all(c.distance <= 0.0 for c in result.collisions)
         assert "collisions: " in result.report()
+        # skipping frames by the clearance bound finds exactly what querying every frame finds
+        for margin in (0.0, 0.02):
+            brute = [(t, c.link_a, c.link_b) for t, q in enumerate(result.q) for c in robot.collisions(q, margin)]
+            fast = [(c.frame, c.link_a, c.link_b) for c in robot.collisions_along(result.q, margin)]
+            assert fast == brute
+
+
+def test_zero_margin_queries_do_not_miss_shallow_box_overlaps() -> None:
+    """Regression: getClosestPoints with a zero threshold missed a 1.8 mm overlap of the two
+    palm boxes that a 2 cm threshold reports; contacts are now queried beyond the margin."""
+    with Robot(wam_torso()) as robot:
+        times = np.linspace(0.0, 2.0, 121)
+        s = np.linspace(0.0, 1.0, 121)[:, None]
+        left = np.array([0.5, 0.3, 1.1]) + s * [0.0, -0.4, 0.0]
+        right = np.array([0.5, -0.3, 1.1]) + s * [0.0, 0.4, 0.0]
+        result = solve_trajectory(robot, np.stack([left, right], 1), times, orientation=None)
+        touching = {(c.frame, c.link_a, c.link_b) for c in robot.collisions_along(result.q, 0.0)}
+        wider = {(c.frame, c.link_a, c.link_b) for c in robot.collisions_along(result.q, 0.02) if c.distance <= 0.0}
+        assert wider and touching == wider
+        assert any(a == "left_hand" and b == "right_hand" for _, a, b in touching)

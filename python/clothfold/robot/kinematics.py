@@ -86,6 +86,10 @@ class Collision:
     distance: float
 
 
+#: How far beyond the margin collision queries look, m: they measure the clearance up to there
+#: (and at a zero threshold PyBullet misses shallow box-box overlaps).
+CLEARANCE_QUERY = 0.15
+
 #: The default grip orientation: the pinch pointing down (grip z along world -z) with the grip
 #: x axis along world +y, the towel edge between the two hands. Quaternion (x, y, z, w).
 DOWN = np.array([np.sqrt(0.5), np.sqrt(0.5), 0.0, 0.0])
@@ -145,6 +149,7 @@ class Robot:
         #: Links that move with some joint (children of the arm joints and everything beyond).
         self.moving_links: tuple[str, ...] = tuple(moving)
         self._pairs = self._collision_pairs()
+        self.reach = self._reach_bound()
 
     # --- lifetime ------------------------------------------------------------------------
 
@@ -394,6 +399,29 @@ class Robot:
 
     # --- collisions ----------------------------------------------------------------------
 
+    def _reach_bound(self) -> float:
+        """An upper bound on the distance of any point of a moving shape from any joint axis of
+        its arm (m): the chain of joint offsets from the arm's first joint plus the shape's extent.
+
+        So when the joints change by ``dq``, no point of the body moves farther than
+        ``reach * sum |dq|``.
+        """
+        along: dict[str, float] = {}
+        for joint in self.model.joints:
+            if joint.parent in along:
+                along[joint.child] = along[joint.parent] + float(np.linalg.norm(joint.xyz))
+            elif joint.kind == "revolute":
+                along[joint.child] = 0.0
+        reach = 0.0
+        for name, d in along.items():
+            for shape in self.model.link(name).shapes:
+                if shape.kind == "capsule":
+                    extent = shape.size[1] / 2 + shape.size[0]
+                else:
+                    extent = float(np.linalg.norm(shape.size)) if shape.kind == "box" else shape.size[0]
+                reach = max(reach, d + float(np.linalg.norm(shape.xyz)) + extent)
+        return reach
+
     def _collision_pairs(self) -> set[tuple[int, int]]:
         """PyBullet link-index pairs checked: arm against the other arm, arm against the torso."""
         groups = self.model.groups
@@ -413,22 +441,50 @@ class Robot:
                 pairs.add((min(ia, ib), max(ia, ib)))
         return pairs
 
-    def _current_collisions(self, frame: int, margin: float) -> list[Collision]:
+    def _current_collisions(self, frame: int, margin: float, reach: float = 0.0) -> tuple[list[Collision], float]:
+        """Checked pairs closer than ``margin`` at the current joint state, and the clearance:
+        the smallest distance of a checked pair, measured up to ``margin + reach``."""
         found: dict[tuple[int, int], float] = {}
-        for point in pb.getClosestPoints(self._body, self._body, margin, physicsClientId=self.client):
+        clearance = margin + reach
+        for point in pb.getClosestPoints(self._body, self._body, margin + reach, physicsClientId=self.client):
             pair = (min(point[3], point[4]), max(point[3], point[4]))
             if pair in self._pairs:
-                found[pair] = min(found.get(pair, np.inf), float(point[8]))
-        return [
+                d = float(point[8])
+                clearance = min(clearance, d)
+                if d <= margin:
+                    found[pair] = min(found.get(pair, np.inf), d)
+        contacts = [
             Collision(frame, self.link_names[a + 1], self.link_names[b + 1], d) for (a, b), d in sorted(found.items())
         ]
+        return contacts, clearance
+
+    def collisions_along(self, q: NDArray[np.float64], margin: float = 0.0) -> list[Collision]:
+        """Contacts closer than ``margin`` at every row of ``q (T, 14)``.
+
+        One PyBullet query measures the clearance (up to ``margin +`` :data:`CLEARANCE_QUERY`); no point of the
+        body moves farther than :attr:`reach` times the summed joint changes, so frames whose
+        bound since the last query stays below that clearance minus the margin cannot hold a
+        contact and are not queried.
+        """
+        contacts: list[Collision] = []
+        checked: NDArray[np.float64] | None = None
+        clearance = 0.0
+        for t, row in enumerate(q):
+            if checked is not None and self.reach * float(np.abs(row - checked).sum()) < clearance - margin:
+                continue
+            self._set(row)
+            found, clearance = self._current_collisions(t, margin, CLEARANCE_QUERY)
+            contacts += found
+            checked = row
+        return contacts
 
     def collisions(self, q: ArrayLike, margin: float = 0.0) -> list[Collision]:
         """Pairs of body parts (arm-arm, arm-torso) closer than ``margin`` at ``q (14,)``."""
         if not (np.isfinite(margin) and margin >= 0):
             raise InvalidArgumentError(f"margin: must be >= 0, got {margin}", "margin")
         self._set(self._q(q))
-        return self._current_collisions(0, margin)
+        # Queried beyond the margin: at a zero threshold PyBullet misses shallow box-box overlaps.
+        return self._current_collisions(0, margin, CLEARANCE_QUERY)[0]
 
     # --- collision bodies for the simulator ----------------------------------------------
 

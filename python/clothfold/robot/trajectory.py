@@ -210,11 +210,7 @@ def solve_trajectory(
     else:
         orientation_error = quat_angle(link_poses[:, grip_index, 3:], quats)
     reachable = (error <= ik.tolerance) & (orientation_error <= ik.angle_tolerance)
-    collisions: list[Collision] = []
-    if check_collisions:
-        for t in range(n):
-            robot._set(q[t])
-            collisions += robot._current_collisions(t, collision_margin)
+    collisions = robot.collisions_along(q, collision_margin) if check_collisions else []
     for arr in (q, achieved, error, orientation_error, reachable, slowed, ratio, link_poses):
         arr.setflags(write=False)
     return JointTrajectory(

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.robot._geometry import rpy_to_matrix
 from clothfold.robot.description import SIDES
-from clothfold.robot.kinematics import Robot
+from clothfold.robot.kinematics import CLEARANCE_QUERY, Robot
 from clothfold.robot.models import WAM_DH, WAM_GRASP_OFFSET, WAM_SHOULDER_HEIGHT
 
 __all__ = ["WamAnalyticIk", "wam_dh_forward", "wam_ik_candidates"]
@@ -30,11 +30,7 @@ __all__ = ["WamAnalyticIk", "wam_dh_forward", "wam_ik_candidates"]
 _A, _B, _L = WAM_DH[2][0], WAM_DH[4][2], WAM_DH[2][2]
 _TOOL = WAM_DH[6][2] + WAM_GRASP_OFFSET
 _K0 = 2 * _A**2 + _B**2 + _L**2
-#: Farther than any point of a WAM's collision shapes can be from any of its joint axes, m
-#: (shoulder to pinch point 1.03 m, plus the palm and the shapes' radii).
-_REACH = 1.5
-#: The distance up to which a collision query measures the clearance, m.
-CLEARANCE_QUERY = 0.15
+
 _P = 2 * _A * (_B + _L)
 _Q = 2 * (_L * _B - _A**2)
 
@@ -218,11 +214,11 @@ class WamAnalyticIk:
         """Whether ``q`` is collision-free, from one PyBullet query or, without any, from the last.
 
         A query measures the clearance (smallest distance of a checked pair, up to
-        ``CLEARANCE_QUERY``); a point of an arm moves by at most ``_REACH * sum |dq|`` when the
+        ``CLEARANCE_QUERY``); a point of an arm moves by at most ``robot.reach * sum |dq|`` when the
         joints move by ``dq``, so while that bound stays below the clearance measured at the
         last query, ``q`` is certainly collision-free and no query is needed.
         """
-        if self._checked is not None and _REACH * float(np.abs(q - self._checked).sum()) < self._clearance:
+        if self._checked is not None and self.robot.reach * float(np.abs(q - self._checked).sum()) < self._clearance:
             return True
         robot = self.robot
         robot._set(q)
@@ -240,9 +236,12 @@ class WamAnalyticIk:
         robot = self.robot
         robot._set(q)
         for link in self._arm_links[k]:
-            for point in pb.getClosestPoints(robot.body, robot.body, 0.0, link, physicsClientId=robot.client):
+            # Queried beyond contact: at a zero threshold PyBullet misses shallow box-box overlaps.
+            for point in pb.getClosestPoints(
+                robot.body, robot.body, CLEARANCE_QUERY, link, physicsClientId=robot.client
+            ):
                 pair = (min(point[3], point[4]), max(point[3], point[4]))
-                if pair in self._pairs:
+                if point[8] <= 0.0 and pair in self._pairs:
                     return True
         return False
 

@@ -356,3 +356,22 @@ def test_zero_margin_queries_do_not_miss_shallow_box_overlaps() -> None:
         wider = {(c.frame, c.link_a, c.link_b) for c in robot.collisions_along(result.q, 0.02) if c.distance <= 0.0}
         assert wider and touching == wider
         assert any(a == "left_hand" and b == "right_hand" for _, a, b in touching)
+
+
+def test_robot_method_is_the_function_and_render_draws_the_robot() -> None:
+    from clothfold.robot.render import render_pose
+
+    with Robot(baxter()) as robot:
+        times = np.linspace(0.0, 0.2, 13)
+        targets = np.tile(robot.forward(robot.neutral), (13, 1, 1))
+        a = robot.solve_trajectory(targets, times, orientation=None)
+        b = solve_trajectory(robot, targets, times, orientation=None)
+        assert np.array_equal(a.q, b.q)
+        image = render_pose(robot, robot.neutral, width=80, height=60)
+        assert image.shape == (60, 80, 3) and image.dtype == np.uint8
+        drawn = image.sum(axis=2) < 3 * 250
+        assert 0.01 < drawn.mean() < 0.9  # the robot is in view, not the whole frame
+        with pytest.raises(InvalidArgumentError):
+            render_pose(robot, robot.neutral, width=0)
+        with pytest.raises(ShapeError):
+            render_pose(robot, np.zeros(3))

@@ -160,6 +160,13 @@ def test_collision_bodies_follow_the_links_as_pybullet_places_the_shapes(robot: 
                 np.testing.assert_allclose(body.poses[t, :3], world_pos, atol=1e-6)
                 assert abs(abs(np.dot(body.poses[t, 3:], world_orn)) - 1.0) < 1e-6
     assert all(b.poses.shape == (1, 7) for b in robot.collision_bodies(poses[0]))
+    shapes = robot.collision_shapes()
+    assert [s.name for s in shapes] == [b.name for b in bodies]
+    for shape, body in zip(shapes, bodies, strict=True):
+        link = poses[:, robot.link_names.index(shape.link)]
+        for t in range(len(qs)):
+            world = pb.multiplyTransforms(link[t, :3], link[t, 3:], shape.local_pose[:3], shape.local_pose[3:])
+            np.testing.assert_allclose(body.poses[t, :3], world[0], atol=1e-6)
 
 
 def test_trajectory_input_errors_name_the_argument(robot: Robot) -> None:

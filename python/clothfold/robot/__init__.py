@@ -7,7 +7,7 @@ Cartesian path of both grippers into joint motion and reports what could not be 
 """
 
 from clothfold.robot.description import Joint, Link, RobotModel, Shape
-from clothfold.robot.kinematics import DOWN, Collision, IkConfig, Robot
+from clothfold.robot.kinematics import DOWN, Collision, IkConfig, LinkShape, Robot
 from clothfold.robot.models import WamMount, baxter, wam_torso
 
 __all__ = [
@@ -16,6 +16,7 @@ __all__ = [
     "IkConfig",
     "Joint",
     "Link",
+    "LinkShape",
     "Robot",
     "RobotModel",
     "Shape",

@@ -32,7 +32,7 @@ from clothfold.exceptions import ClothfoldError, InvalidArgumentError, NonFinite
 from clothfold.robot._geometry import quat_multiply, quat_to_matrix, rpy_to_matrix
 from clothfold.robot.description import SIDES, RobotModel
 
-__all__ = ["Collision", "IkConfig", "Robot"]
+__all__ = ["CLEARANCE_QUERY", "DOWN", "Collision", "IkConfig", "LinkShape", "Robot", "resolve_orientation"]
 
 
 @dataclass(frozen=True)
@@ -74,6 +74,21 @@ class IkConfig:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise InvalidArgumentError(f"{name}: must be > 0, got {value!r}", name)
+
+
+@dataclass(frozen=True)
+class LinkShape:
+    """A primitive collision shape fixed to a link: what :meth:`Robot.collision_bodies` moves.
+
+    ``local_pose`` ``(7,)`` is the shape frame in the link frame (xyz + quaternion x, y, z, w);
+    ``kind`` and ``size`` follow :mod:`clothfold.bodies`.
+    """
+
+    name: str
+    link: str
+    kind: str
+    size: tuple[float, ...]
+    local_pose: NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -488,6 +503,20 @@ class Robot:
 
     # --- collision bodies for the simulator ----------------------------------------------
 
+    def collision_shapes(self) -> list[LinkShape]:
+        """Every primitive shape with its link and its link-to-shape transform, in model order
+        (the order of :meth:`collision_bodies`)."""
+        out = []
+        for link in self.model.links:
+            for i, shape in enumerate(link.shapes):
+                local = np.concatenate(
+                    [np.array(shape.xyz, dtype=np.float64), _matrix_to_quat(rpy_to_matrix(shape.rpy))]
+                )
+                local.setflags(write=False)
+                name = link.name if len(link.shapes) == 1 else f"{link.name}#{i}"
+                out.append(LinkShape(name, link.name, shape.kind, shape.size, local))
+        return out
+
     def collision_bodies(self, link_poses: ArrayLike, friction: float = 0.5) -> list[CollisionBody]:
         """The robot's primitive shapes as :class:`clothfold.bodies.CollisionBody`, moving with
         ``link_poses`` (``(T, L, 7)`` or ``(L, 7)``, e.g. :attr:`JointTrajectory.link_poses`).
@@ -505,20 +534,13 @@ class Robot:
         if not np.all(np.isfinite(poses)):
             raise NonFiniteError("link_poses: non-finite value", "link_poses")
         bodies = []
-        for link in self.model.links:
-            if not link.shapes:
-                continue
-            frames = poses[:, self.link_names.index(link.name)]
-            rot = quat_to_matrix(frames[:, 3:])
-            for i, shape in enumerate(link.shapes):
-                offset = np.array(shape.xyz)
-                local = _matrix_to_quat(rpy_to_matrix(shape.rpy))
-                world = np.empty((poses.shape[0], 7))
-                world[:, :3] = frames[:, :3] + rot @ offset
-                quat = quat_multiply(frames[:, 3:], np.broadcast_to(local, (poses.shape[0], 4)))
-                world[:, 3:] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-                name = link.name if len(link.shapes) == 1 else f"{link.name}#{i}"
-                bodies.append(CollisionBody(name, shape.kind, shape.size, world, friction))
+        for shape in self.collision_shapes():
+            frames = poses[:, self.link_names.index(shape.link)]
+            world = np.empty((poses.shape[0], 7))
+            world[:, :3] = frames[:, :3] + quat_to_matrix(frames[:, 3:]) @ shape.local_pose[:3]
+            quat = quat_multiply(frames[:, 3:], np.broadcast_to(shape.local_pose[3:], (poses.shape[0], 4)))
+            world[:, 3:] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+            bodies.append(CollisionBody(shape.name, shape.kind, shape.size, world, friction))
         return bodies
 
 

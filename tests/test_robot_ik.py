@@ -113,6 +113,9 @@ def test_velocity_limits_slow_a_jump_and_say_so() -> None:
         result = solve_trajectory(robot, targets, times, orientation=None)
         assert result.slowed[30, 0] and not result.slowed[:, 1].any()
         assert result.speed_ratio[30, 0] > 1.0
+        assert np.array_equal(result.limiting_joint >= 0, result.slowed)
+        assert np.all(result.limiting_joint[result.slowed[:, 0], 0] < 7)  # a left-arm joint
+        assert "mostly left_j" in result.report()
         steps = np.abs(np.diff(result.q, axis=0))
         assert np.all(steps <= robot.velocity_limits * np.diff(times)[:, None] * (1 + 1e-9))
         assert not result.reachable[30, 0] and result.reachable[-1, 0]  # it lags, then catches up
@@ -382,3 +385,14 @@ def test_robot_method_is_the_function_and_render_draws_the_robot() -> None:
             render_pose(robot, robot.neutral, width=0)
         with pytest.raises(ShapeError):
             render_pose(robot, np.zeros(3))
+
+
+def test_the_callers_arrays_are_neither_kept_nor_frozen() -> None:
+    with Robot(wam_torso()) as robot:
+        times = np.linspace(0.0, 0.1, 5)
+        targets = np.tile(robot.forward(robot.neutral), (5, 1, 1))
+        result = solve_trajectory(robot, targets, times, orientation=None)
+        times[0] = -1.0  # still writable
+        targets[0] = 0.0
+        assert result.times[0] == 0.0 and result.targets[0, 0, 2] > 0.5
+        assert not result.q.flags.writeable and not result.times.flags.writeable

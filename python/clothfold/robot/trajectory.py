@@ -56,6 +56,9 @@ class JointTrajectory:
             velocity limits (the arm lags behind the path there).
         speed_ratio: ``(T, 2)`` the solved step's largest joint speed over its limit, before
             slowing (> 1 where slowed).
+        limiting_joint: ``(T, 2)`` index (0-13) of the joint whose speed limit slowed the arm
+            there, -1 where not slowed.
+        joint_names: the 14 joint names, for reports.
         link_poses: ``(T, L, 7)`` link frame poses (xyz + quaternion x, y, z, w), in
             :attr:`Robot.link_names` order.
         collisions: contacts between the arms or between an arm and the torso (distance below
@@ -72,9 +75,20 @@ class JointTrajectory:
     reachable: NDArray[np.bool_]
     slowed: NDArray[np.bool_]
     speed_ratio: NDArray[np.float64]
+    limiting_joint: NDArray[np.int64]
     link_poses: NDArray[np.float64] = field(repr=False)
     collisions: list[Collision] = field(default_factory=list)
     method: str = "numerical"
+    joint_names: tuple[str, ...] = ()
+
+    def _limiting_names(self, k: int) -> str:
+        joints = self.limiting_joint[:, k]
+        joints = joints[joints >= 0]
+        if not len(joints) or not self.joint_names:
+            return ""
+        counts = np.bincount(joints, minlength=14)
+        order = [j for j in np.argsort(-counts, kind="stable") if counts[j]][:3]
+        return ", mostly " + ", ".join(f"{self.joint_names[j]} ({counts[j]})" for j in order)
 
     def report(self) -> str:
         """A short text summary: reach, errors, slowed frames and collisions per arm."""
@@ -86,7 +100,7 @@ class JointTrajectory:
                 + (f" (first at t={self.times[bad[0]]:.3f} s)" if len(bad) else "")
                 + f", max error {1e3 * self.error[:, k].max():.3f} mm,"
                 f" {int(self.slowed[:, k].sum())} frames slowed by velocity limits"
-                f" (peak {self.speed_ratio[:, k].max():.2f} x the limit)"
+                f" (peak {self.speed_ratio[:, k].max():.2f} x the limit)" + self._limiting_names(k)
             )
         frames = sorted({c.frame for c in self.collisions})
         lines.append(
@@ -149,6 +163,7 @@ def solve_trajectory(
         ``reachable`` with their real ``error``.
     """
     pts, ts = _check_inputs(targets, times)
+    pts, ts = pts.copy(), ts.copy()  # the result keeps them, read-only: never the caller's arrays
     if method not in ("numerical", "analytic"):
         raise InvalidArgumentError(f"method: must be 'numerical' or 'analytic', got {method!r}", "method")
     if not (np.isfinite(collision_margin) and collision_margin >= 0):
@@ -174,6 +189,7 @@ def solve_trajectory(
     q = np.empty((n, 14))
     slowed = np.zeros((n, 2), dtype=bool)
     ratio = np.zeros((n, 2))
+    limiting = np.full((n, 2), -1, dtype=np.int64)
     frame_q, _ = robot.inverse(pts[0], None if quats is None else quats[0], seed, rng)
     if solver is not None and quats is not None:
         frame_q = solver.solve_frame(pts[0], quats[0], frame_q, first=True)
@@ -193,9 +209,11 @@ def solve_trajectory(
         allowed = vmax * (ts[t] - ts[t - 1])
         for k, side in enumerate(SIDES):
             arm = robot.arm_slice(side)
-            r = float(np.max(np.abs(step[arm]) / allowed[arm]))
+            ratios = np.abs(step[arm]) / allowed[arm]
+            r = float(np.max(ratios))
             ratio[t, k] = r
             if r > 1.0:
+                limiting[t, k] = arm.start + int(np.argmax(ratios))
                 # Scale the whole step (the same direction in joint space, slower): the arm lags.
                 step[arm] /= r * (1.0 + 1e-12)
                 slowed[t, k] = True
@@ -211,7 +229,7 @@ def solve_trajectory(
         orientation_error = quat_angle(link_poses[:, grip_index, 3:], quats)
     reachable = (error <= ik.tolerance) & (orientation_error <= ik.angle_tolerance)
     collisions = robot.collisions_along(q, collision_margin) if check_collisions else []
-    for arr in (q, achieved, error, orientation_error, reachable, slowed, ratio, link_poses):
+    for arr in (ts, pts, q, achieved, error, orientation_error, reachable, slowed, ratio, limiting, link_poses):
         arr.setflags(write=False)
     return JointTrajectory(
         times=ts,
@@ -223,6 +241,8 @@ def solve_trajectory(
         reachable=reachable,
         slowed=slowed,
         speed_ratio=ratio,
+        limiting_joint=limiting,
+        joint_names=tuple(robot.model.arm_joints["left"] + robot.model.arm_joints["right"]),
         link_poses=link_poses,
         collisions=collisions,
         method=method,

@@ -51,7 +51,8 @@ WAM_DH: tuple[tuple[float, float, float], ...] = (
     (0.0, PI / 2, 0.0),
     (0.0, 0.0, 0.06),
 )
-#: Joint limits (rad), WAM User's Manual.
+#: Joint limits (rad), WAM User's Manual (D1001 version AH.00, Table 6 "Joint Limits", the same
+#: figures as ROBOTS.md).
 WAM_LIMITS: tuple[tuple[float, float], ...] = (
     (-2.6, 2.6),
     (-2.0, 2.0),

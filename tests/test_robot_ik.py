@@ -113,6 +113,9 @@ def test_velocity_limits_slow_a_jump_and_say_so() -> None:
         result = solve_trajectory(robot, targets, times, orientation=None)
         assert result.slowed[30, 0] and not result.slowed[:, 1].any()
         assert result.speed_ratio[30, 0] > 1.0
+        assert np.array_equal(result.limiting_joint >= 0, result.slowed)
+        assert np.all(result.limiting_joint[result.slowed[:, 0], 0] < 7)  # a left-arm joint
+        assert "mostly left_j" in result.report()
         steps = np.abs(np.diff(result.q, axis=0))
         assert np.all(steps <= robot.velocity_limits * np.diff(times)[:, None] * (1 + 1e-9))
         assert not result.reachable[30, 0] and result.reachable[-1, 0]  # it lags, then catches up
@@ -160,6 +163,13 @@ def test_collision_bodies_follow_the_links_as_pybullet_places_the_shapes(robot: 
                 np.testing.assert_allclose(body.poses[t, :3], world_pos, atol=1e-6)
                 assert abs(abs(np.dot(body.poses[t, 3:], world_orn)) - 1.0) < 1e-6
     assert all(b.poses.shape == (1, 7) for b in robot.collision_bodies(poses[0]))
+    shapes = robot.collision_shapes()
+    assert [s.name for s in shapes] == [b.name for b in bodies]
+    for shape, body in zip(shapes, bodies, strict=True):
+        link = poses[:, robot.link_names.index(shape.link)]
+        for t in range(len(qs)):
+            world = pb.multiplyTransforms(link[t, :3], link[t, 3:], shape.local_pose[:3], shape.local_pose[3:])
+            np.testing.assert_allclose(body.poses[t, :3], world[0], atol=1e-6)
 
 
 def test_trajectory_input_errors_name_the_argument(robot: Robot) -> None:
@@ -336,3 +346,53 @@ def test_a_path_that_crosses_the_hands_reports_arm_arm_collisions() -> None:
         assert all({c.link_a.split("_")[0], c.link_b.split("_")[0]} == {"left", "right"} for c in result.collisions)
         assert all(c.distance <= 0.0 for c in result.collisions)
         assert "collisions: " in result.report()
+        # skipping frames by the clearance bound finds exactly what querying every frame finds
+        for margin in (0.0, 0.02):
+            brute = [(t, c.link_a, c.link_b) for t, q in enumerate(result.q) for c in robot.collisions(q, margin)]
+            fast = [(c.frame, c.link_a, c.link_b) for c in robot.collisions_along(result.q, margin)]
+            assert fast == brute
+
+
+def test_zero_margin_queries_do_not_miss_shallow_box_overlaps() -> None:
+    """Regression: getClosestPoints with a zero threshold missed a 1.8 mm overlap of the two
+    palm boxes that a 2 cm threshold reports; contacts are now queried beyond the margin."""
+    with Robot(wam_torso()) as robot:
+        times = np.linspace(0.0, 2.0, 121)
+        s = np.linspace(0.0, 1.0, 121)[:, None]
+        left = np.array([0.5, 0.3, 1.1]) + s * [0.0, -0.4, 0.0]
+        right = np.array([0.5, -0.3, 1.1]) + s * [0.0, 0.4, 0.0]
+        result = solve_trajectory(robot, np.stack([left, right], 1), times, orientation=None)
+        touching = {(c.frame, c.link_a, c.link_b) for c in robot.collisions_along(result.q, 0.0)}
+        wider = {(c.frame, c.link_a, c.link_b) for c in robot.collisions_along(result.q, 0.02) if c.distance <= 0.0}
+        assert wider and touching == wider
+        assert any(a == "left_hand" and b == "right_hand" for _, a, b in touching)
+
+
+def test_robot_method_is_the_function_and_render_draws_the_robot() -> None:
+    from clothfold.robot.render import render_pose
+
+    with Robot(baxter()) as robot:
+        times = np.linspace(0.0, 0.2, 13)
+        targets = np.tile(robot.forward(robot.neutral), (13, 1, 1))
+        a = robot.solve_trajectory(targets, times, orientation=None)
+        b = solve_trajectory(robot, targets, times, orientation=None)
+        assert np.array_equal(a.q, b.q)
+        image = render_pose(robot, robot.neutral, width=80, height=60)
+        assert image.shape == (60, 80, 3) and image.dtype == np.uint8
+        drawn = image.sum(axis=2) < 3 * 250
+        assert 0.01 < drawn.mean() < 0.9  # the robot is in view, not the whole frame
+        with pytest.raises(InvalidArgumentError):
+            render_pose(robot, robot.neutral, width=0)
+        with pytest.raises(ShapeError):
+            render_pose(robot, np.zeros(3))
+
+
+def test_the_callers_arrays_are_neither_kept_nor_frozen() -> None:
+    with Robot(wam_torso()) as robot:
+        times = np.linspace(0.0, 0.1, 5)
+        targets = np.tile(robot.forward(robot.neutral), (5, 1, 1))
+        result = solve_trajectory(robot, targets, times, orientation=None)
+        times[0] = -1.0  # still writable
+        targets[0] = 0.0
+        assert result.times[0] == 0.0 and result.targets[0, 0, 2] > 0.5
+        assert not result.q.flags.writeable and not result.times.flags.writeable

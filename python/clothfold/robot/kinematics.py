@@ -32,7 +32,7 @@ from clothfold.exceptions import ClothfoldError, InvalidArgumentError, NonFinite
 from clothfold.robot._geometry import quat_multiply, quat_to_matrix, rpy_to_matrix
 from clothfold.robot.description import SIDES, RobotModel
 
-__all__ = ["Collision", "IkConfig", "Robot"]
+__all__ = ["CLEARANCE_QUERY", "DOWN", "Collision", "IkConfig", "LinkShape", "Robot", "resolve_orientation"]
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,21 @@ class IkConfig:
 
 
 @dataclass(frozen=True)
+class LinkShape:
+    """A primitive collision shape fixed to a link: what :meth:`Robot.collision_bodies` moves.
+
+    ``local_pose`` ``(7,)`` is the shape frame in the link frame (xyz + quaternion x, y, z, w);
+    ``kind`` and ``size`` follow :mod:`clothfold.bodies`.
+    """
+
+    name: str
+    link: str
+    kind: str
+    size: tuple[float, ...]
+    local_pose: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
 class Collision:
     """Two body parts closer than the margin at one frame (``distance < 0``: interpenetrating)."""
 
@@ -85,6 +100,10 @@ class Collision:
     link_b: str
     distance: float
 
+
+#: How far beyond the margin collision queries look, m: they measure the clearance up to there
+#: (and at a zero threshold PyBullet misses shallow box-box overlaps).
+CLEARANCE_QUERY = 0.15
 
 #: The default grip orientation: the pinch pointing down (grip z along world -z) with the grip
 #: x axis along world +y, the towel edge between the two hands. Quaternion (x, y, z, w).
@@ -145,6 +164,7 @@ class Robot:
         #: Links that move with some joint (children of the arm joints and everything beyond).
         self.moving_links: tuple[str, ...] = tuple(moving)
         self._pairs = self._collision_pairs()
+        self.reach = self._reach_bound()
 
     # --- lifetime ------------------------------------------------------------------------
 
@@ -394,6 +414,29 @@ class Robot:
 
     # --- collisions ----------------------------------------------------------------------
 
+    def _reach_bound(self) -> float:
+        """An upper bound on the distance of any point of a moving shape from any joint axis of
+        its arm (m): the chain of joint offsets from the arm's first joint plus the shape's extent.
+
+        So when the joints change by ``dq``, no point of the body moves farther than
+        ``reach * sum |dq|``.
+        """
+        along: dict[str, float] = {}
+        for joint in self.model.joints:
+            if joint.parent in along:
+                along[joint.child] = along[joint.parent] + float(np.linalg.norm(joint.xyz))
+            elif joint.kind == "revolute":
+                along[joint.child] = 0.0
+        reach = 0.0
+        for name, d in along.items():
+            for shape in self.model.link(name).shapes:
+                if shape.kind == "capsule":
+                    extent = shape.size[1] / 2 + shape.size[0]
+                else:
+                    extent = float(np.linalg.norm(shape.size)) if shape.kind == "box" else shape.size[0]
+                reach = max(reach, d + float(np.linalg.norm(shape.xyz)) + extent)
+        return reach
+
     def _collision_pairs(self) -> set[tuple[int, int]]:
         """PyBullet link-index pairs checked: arm against the other arm, arm against the torso."""
         groups = self.model.groups
@@ -413,24 +456,66 @@ class Robot:
                 pairs.add((min(ia, ib), max(ia, ib)))
         return pairs
 
-    def _current_collisions(self, frame: int, margin: float) -> list[Collision]:
+    def _current_collisions(self, frame: int, margin: float, reach: float = 0.0) -> tuple[list[Collision], float]:
+        """Checked pairs closer than ``margin`` at the current joint state, and the clearance:
+        the smallest distance of a checked pair, measured up to ``margin + reach``."""
         found: dict[tuple[int, int], float] = {}
-        for point in pb.getClosestPoints(self._body, self._body, margin, physicsClientId=self.client):
+        clearance = margin + reach
+        for point in pb.getClosestPoints(self._body, self._body, margin + reach, physicsClientId=self.client):
             pair = (min(point[3], point[4]), max(point[3], point[4]))
             if pair in self._pairs:
-                found[pair] = min(found.get(pair, np.inf), float(point[8]))
-        return [
+                d = float(point[8])
+                clearance = min(clearance, d)
+                if d <= margin:
+                    found[pair] = min(found.get(pair, np.inf), d)
+        contacts = [
             Collision(frame, self.link_names[a + 1], self.link_names[b + 1], d) for (a, b), d in sorted(found.items())
         ]
+        return contacts, clearance
+
+    def collisions_along(self, q: NDArray[np.float64], margin: float = 0.0) -> list[Collision]:
+        """Contacts closer than ``margin`` at every row of ``q (T, 14)``.
+
+        One PyBullet query measures the clearance (up to ``margin +`` :data:`CLEARANCE_QUERY`); no point of the
+        body moves farther than :attr:`reach` times the summed joint changes, so frames whose
+        bound since the last query stays below that clearance minus the margin cannot hold a
+        contact and are not queried.
+        """
+        contacts: list[Collision] = []
+        checked: NDArray[np.float64] | None = None
+        clearance = 0.0
+        for t, row in enumerate(q):
+            if checked is not None and self.reach * float(np.abs(row - checked).sum()) < clearance - margin:
+                continue
+            self._set(row)
+            found, clearance = self._current_collisions(t, margin, CLEARANCE_QUERY)
+            contacts += found
+            checked = row
+        return contacts
 
     def collisions(self, q: ArrayLike, margin: float = 0.0) -> list[Collision]:
         """Pairs of body parts (arm-arm, arm-torso) closer than ``margin`` at ``q (14,)``."""
         if not (np.isfinite(margin) and margin >= 0):
             raise InvalidArgumentError(f"margin: must be >= 0, got {margin}", "margin")
         self._set(self._q(q))
-        return self._current_collisions(0, margin)
+        # Queried beyond the margin: at a zero threshold PyBullet misses shallow box-box overlaps.
+        return self._current_collisions(0, margin, CLEARANCE_QUERY)[0]
 
     # --- collision bodies for the simulator ----------------------------------------------
+
+    def collision_shapes(self) -> list[LinkShape]:
+        """Every primitive shape with its link and its link-to-shape transform, in model order
+        (the order of :meth:`collision_bodies`)."""
+        out = []
+        for link in self.model.links:
+            for i, shape in enumerate(link.shapes):
+                local = np.concatenate(
+                    [np.array(shape.xyz, dtype=np.float64), _matrix_to_quat(rpy_to_matrix(shape.rpy))]
+                )
+                local.setflags(write=False)
+                name = link.name if len(link.shapes) == 1 else f"{link.name}#{i}"
+                out.append(LinkShape(name, link.name, shape.kind, shape.size, local))
+        return out
 
     def collision_bodies(self, link_poses: ArrayLike, friction: float = 0.5) -> list[CollisionBody]:
         """The robot's primitive shapes as :class:`clothfold.bodies.CollisionBody`, moving with
@@ -449,20 +534,13 @@ class Robot:
         if not np.all(np.isfinite(poses)):
             raise NonFiniteError("link_poses: non-finite value", "link_poses")
         bodies = []
-        for link in self.model.links:
-            if not link.shapes:
-                continue
-            frames = poses[:, self.link_names.index(link.name)]
-            rot = quat_to_matrix(frames[:, 3:])
-            for i, shape in enumerate(link.shapes):
-                offset = np.array(shape.xyz)
-                local = _matrix_to_quat(rpy_to_matrix(shape.rpy))
-                world = np.empty((poses.shape[0], 7))
-                world[:, :3] = frames[:, :3] + rot @ offset
-                quat = quat_multiply(frames[:, 3:], np.broadcast_to(local, (poses.shape[0], 4)))
-                world[:, 3:] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-                name = link.name if len(link.shapes) == 1 else f"{link.name}#{i}"
-                bodies.append(CollisionBody(name, shape.kind, shape.size, world, friction))
+        for shape in self.collision_shapes():
+            frames = poses[:, self.link_names.index(shape.link)]
+            world = np.empty((poses.shape[0], 7))
+            world[:, :3] = frames[:, :3] + quat_to_matrix(frames[:, 3:]) @ shape.local_pose[:3]
+            quat = quat_multiply(frames[:, 3:], np.broadcast_to(shape.local_pose[3:], (poses.shape[0], 4)))
+            world[:, 3:] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+            bodies.append(CollisionBody(shape.name, shape.kind, shape.size, world, friction))
         return bodies
 
 

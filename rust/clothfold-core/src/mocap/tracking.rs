@@ -6,7 +6,8 @@
 //! assignment (no two points to one marker, solved exactly on the groups whose gates overlap),
 //! a marker seen in the previous frame is predicted at constant velocity, and a marker missing
 //! for `a` frames keeps its label: it is matched, after the others, against its last position
-//! moved as its nearest neighbours moved since then, with a gate that grows with `a`.
+//! and against that position moved as its nearest neighbours moved since then (whichever is
+//! nearer), with a gate that grows with `a`.
 
 use nalgebra::Point3;
 
@@ -135,6 +136,7 @@ pub fn track_markers(
                 }
             }
             matcher.predicted[m] = pred;
+            matcher.alternative[m] = None;
             matcher.gate[m] = if last_frame[m] + 1 == t {
                 options.max_jump
             } else {
@@ -166,6 +168,7 @@ pub fn track_markers(
                 let age = (t - last_frame[m]) as f64;
                 matcher.gate[m] = (options.max_jump * (1.0 + options.gate_growth * (age - 1.0)))
                     .min(options.max_gate.max(options.max_jump));
+                matcher.alternative[m] = Some(last[m]);
                 matcher.predicted[m] =
                     neighbour_prediction(&out.points, k, m, last_frame[m], &last[m], &found, frame);
             }
@@ -285,6 +288,9 @@ fn check_options(o: &TrackingOptions) -> Result<()> {
 /// Per-frame matching state, reused across frames to avoid allocation.
 struct Matcher {
     predicted: Vec<[f64; 3]>,
+    /// A second prediction per marker (its last position, for markers back from a gap); the
+    /// distance of a point is to the nearer of the two.
+    alternative: Vec<Option<[f64; 3]>>,
     gate: Vec<f64>,
     point_of: Vec<Option<usize>>,
     /// Candidate (point slot, distance) pairs within each marker's gate.
@@ -298,6 +304,7 @@ impl Matcher {
     fn new(k: usize) -> Self {
         Matcher {
             predicted: vec![[0.0; 3]; k],
+            alternative: vec![None; k],
             gate: vec![0.0; k],
             point_of: vec![None; k],
             marker_candidates: vec![Vec::new(); k],
@@ -322,8 +329,13 @@ impl Matcher {
             }
             n_present += 1;
             for m in 0..k {
-                let q = &self.predicted[m];
-                let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                let dist2 = |q: &[f64; 3]| {
+                    (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)
+                };
+                let mut d2 = dist2(&self.predicted[m]);
+                if let Some(a) = &self.alternative[m] {
+                    d2 = d2.min(dist2(a));
+                }
                 if self.gate[m] >= 0.0 && d2 <= self.gate[m] * self.gate[m] {
                     self.marker_candidates[m].push((s, d2.sqrt()));
                     self.point_degree[s] += 1;

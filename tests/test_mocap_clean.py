@@ -263,3 +263,22 @@ def test_steps_give_what_clean_gives(occluded_capture, methods) -> None:
     np.testing.assert_array_equal(a.recording.points, b.recording.points)
     np.testing.assert_array_equal(a.methods, b.methods)
     assert a.report.to_dict() == b.report.to_dict()
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31), st.floats(0.0, 4.0), st.floats(0.0, 0.03))
+def test_towel_edges_find_the_ring_of_any_pose(seed: int, curvature: float, wave: float) -> None:
+    from scipy.spatial.transform import Rotation
+
+    from clothfold.registration import ring_permutations
+
+    rng = np.random.default_rng(seed)
+    m = towel_motion(TowelMotionConfig(duration=1.0, max_curvature=curvature, wave=wave), seed=seed % 1000)
+    frame = m.markers[rng.integers(0, m.times.size)]
+    frame = frame @ Rotation.random(random_state=seed).as_matrix().T + rng.normal(0, 0.0005, frame.shape)
+    shuffle = rng.permutation(28)
+    order, corners = towel_edges(frame[shuffle])
+    assert corners == [0, 9, 14, 23]
+    ring = shuffle[order]
+    # The ring found is the true ring up to one of the towel's four symmetries.
+    assert any(np.array_equal(ring, p) for p in ring_permutations(28, [0, 9, 14, 23]))

@@ -7,8 +7,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "mocap"
 
 
@@ -30,7 +28,16 @@ def test_clean_capture() -> None:
     assert line.endswith("unfilled 0")
 
 
-@pytest.mark.slow
 def test_real_gaps() -> None:
-    line = _last_line("real_gaps.py", "--gaps", "10")
-    assert line.startswith("real captures")
+    line = _last_line("real_gaps.py", "--gaps", "5")
+    m = re.fullmatch(
+        r"real captures: best median in (\d+) .*: linear (\d+), cubic (\d+), quintic (\d+), pca (\d+)", line
+    )
+    assert m, line
+    cells, *wins = map(int, m.groups())
+    assert sum(wins) == cells and wins[0] < cells
+
+
+def test_compare_orders() -> None:
+    line = _last_line("compare_orders.py", "--runs", "2")
+    assert line.startswith("towel captures: ghosts kept 0, true markers lost 0, label swaps 0"), line

@@ -127,15 +127,16 @@ def _report(
 ) -> CleaningReport:
     t, k = methods.shape
     gaps: list[Gap] = []
+    padded = np.zeros((t + 2, k), dtype=np.int8)
+    padded[1:-1] = missing_before
+    steps = np.diff(padded, axis=0)
+    cum = np.zeros((t + 1, k, len(METHOD_NAMES)), dtype=np.int64)
+    cum[1:] = np.cumsum(np.eye(len(METHOD_NAMES), dtype=np.int64)[methods], axis=0)
     for m in range(k):
-        col = missing_before[:, m].astype(np.int8)
-        edges = np.diff(np.concatenate([[0], col, [0]]))
-        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-        for s, e in zip(starts, ends, strict=True):
-            codes, counts = np.unique(methods[s:e, m], return_counts=True)
-            gaps.append(
-                Gap(m, int(s), int(e - s), {METHOD_NAMES[c]: int(n) for c, n in zip(codes, counts, strict=True)})
-            )
+        starts, ends = np.flatnonzero(steps[:, m] == 1), np.flatnonzero(steps[:, m] == -1)
+        counts = cum[ends, m] - cum[starts, m]
+        for s, e, c in zip(starts.tolist(), ends.tolist(), counts.tolist(), strict=True):
+            gaps.append(Gap(m, s, e - s, {METHOD_NAMES[i]: n for i, n in enumerate(c) if n}))
     codes, counts = np.unique(methods, return_counts=True)
     by_method = {name: 0 for name in METHOD_NAMES}
     by_method.update({METHOD_NAMES[c]: int(n) for c, n in zip(codes, counts, strict=True)})

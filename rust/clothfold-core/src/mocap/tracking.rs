@@ -491,6 +491,56 @@ mod tests {
         assert_eq!(t.ghosts[5], 0);
     }
 
+    proptest::proptest! {
+        #[test]
+        fn shuffled_frames_with_far_ghosts_keep_their_labels(
+            k in 1usize..10,
+            frames in 2usize..30,
+            seed in 0u64..u64::MAX,
+        ) {
+            // Markers on a line 10 cm apart, drifting 2 mm per frame; each frame shuffled
+            // with one ghost 1 m away. Every marker must keep its frame-0 label.
+            let mut state = seed | 1;
+            let mut next = || {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                state
+            };
+            let slots = k + 1;
+            let mut data = Vec::new();
+            let mut truth_of_slot = Vec::new();
+            for t in 0..frames {
+                let mut order: Vec<usize> = (0..slots).collect();
+                if t > 0 {
+                    for i in (1..slots).rev() {
+                        order.swap(i, (next() % (i as u64 + 1)) as usize);
+                    }
+                }
+                for &s in &order {
+                    if s < k {
+                        data.extend_from_slice(&[0.1 * s as f64 + 0.002 * t as f64, 0.0, 0.0]);
+                    } else if t > 0 {
+                        data.extend_from_slice(&[0.0, 1.0, 0.0]);
+                    } else {
+                        data.extend_from_slice(&[f64::NAN; 3]);
+                    }
+                    truth_of_slot.push(s);
+                }
+            }
+            let r = track_markers(&data, frames, slots, k, &TrackingOptions::default()).unwrap();
+            let label_truth: Vec<usize> = (0..k).map(|m| truth_of_slot[r.source[m] as usize]).collect();
+            for t in 1..frames {
+                proptest::prop_assert_eq!(r.ghosts[t], 1);
+                for (m, truth) in label_truth.iter().enumerate() {
+                    let s = r.source[t * k + m];
+                    proptest::prop_assert!(s >= 0);
+                    proptest::prop_assert_eq!(truth_of_slot[t * slots + s as usize], *truth);
+                }
+            }
+        }
+    }
+
     #[test]
     fn frame_zero_must_show_all_markers() {
         let data = frame(&[[0.0, 0.0, 0.0]], 3);

@@ -241,6 +241,33 @@ mod tests {
         assert_eq!(&f[8..12], &[1.0, 1.0, 1.0, 1.0]);
     }
 
+    proptest::proptest! {
+        #[test]
+        fn both_methods_reproduce_straight_lines(
+            steps in proptest::collection::vec(0.001f64..0.5, 2..40),
+            a in -5.0f64..5.0,
+            b in -5.0f64..5.0,
+            at in proptest::collection::vec(0.0f64..1.0, 1..20),
+        ) {
+            let mut times = vec![0.0];
+            for s in &steps {
+                times.push(times[times.len() - 1] + s);
+            }
+            let end = times[times.len() - 1];
+            let values: Vec<f64> = times.iter().map(|t| a + b * t).collect();
+            let new: Vec<f64> = at.iter().map(|f| f * end).collect();
+            for m in [Interpolation::Linear, Interpolation::Cubic] {
+                let v = resample_at(&times, &values, 1, &new, m).unwrap();
+                for (t, y) in new.iter().zip(&v) {
+                    proptest::prop_assert!((y - (a + b * t)).abs() < 1e-9 * (1.0 + a.abs() + b.abs() * end));
+                }
+            }
+            let fixed = to_fixed(&times, &values, 1, 150, Interpolation::Cubic).unwrap();
+            proptest::prop_assert_eq!(fixed.len(), 300);
+            proptest::prop_assert!((fixed[298] - end).abs() < 1e-12 * end.max(1.0));
+        }
+    }
+
     #[test]
     fn bad_input_is_named() {
         let v = [0.0, 1.0];

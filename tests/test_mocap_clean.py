@@ -200,7 +200,9 @@ def test_bad_input_gives_clear_errors() -> None:
     with pytest.raises(InvalidArgumentError) as info:
         clean(Recording([0.0], r.points[:1]), n_markers=3, layout="free")
     assert info.value.argument == "times"
-    for name, value in [("max_jump", 0.0), ("max_jump", -1.0), ("max_gate", 0.0), ("n_markers", 0)]:
+    bad = [("max_jump", 0.0), ("max_jump", -1.0), ("max_gate", 0.0), ("n_markers", 0), ("pca_variance", 1.5)]
+    bad += [("pca_min_complete", 1), ("degree", 4), ("min_edge_points", 3)]
+    for name, value in bad:
         with pytest.raises(InvalidArgumentError) as info:
             clean(r, layout="free", **{name: value, **({} if name == "n_markers" else {"n_markers": 3})})
         assert info.value.argument == name
@@ -244,7 +246,7 @@ def test_step_functions_reject_bad_arrays() -> None:
         fill_edges(np.zeros((2, 28, 3)), corners=(0, 9, 9, 23))
     assert info.value.argument == "corners"
     with pytest.raises(InvalidArgumentError) as info:
-        fill_edges(np.zeros((2, 28, 3)), min_points=3)
+        fill_edges(np.zeros((2, 28, 3)), min_edge_points=3)
     assert info.value.argument == "min_edge_points"
     with pytest.raises(InvalidArgumentError):
         towel_edges(np.zeros((5, 3)))

@@ -210,7 +210,7 @@ def fill_edges(
     methods: ArrayLike | None = None,
     *,
     corners: Sequence[int] = (0, 9, 14, 23),
-    min_points: int = 4,
+    min_edge_points: int = 4,
 ) -> tuple[NDArray[np.float64], NDArray[np.uint8], int, int]:
     """The paper's per-edge reconstruction of ring-ordered points ``(T, K, 3)``.
 
@@ -218,7 +218,7 @@ def fill_edges(
     """
     p = as_float_array("points", points)
     m = initial_methods(p) if methods is None else np.ascontiguousarray(methods, dtype=np.uint8)
-    return _core.fill_edges(p, m, [int(c) for c in corners], _int("min_points", min_points, 0))
+    return _core.fill_edges(p, m, [int(c) for c in corners], _int("min_edge_points", min_edge_points, 0))
 
 
 def fill_spline(
@@ -325,6 +325,12 @@ def clean(
     if isinstance(methods, str):
         raise InvalidArgumentError("methods: must be a sequence of method names, not one string", "methods")
     check_times(recording.times, min_frames=2)
+    if degree not in (3, 5):
+        raise InvalidArgumentError(f"degree: must be 3 or 5, got {degree!r}", "degree")
+    _int("min_edge_points", min_edge_points, 4)
+    variance = float(pca_variance)
+    if not 0.0 < variance <= 1.0:
+        raise InvalidArgumentError(f"pca_variance: must be in (0, 1], got {pca_variance}", "pca_variance")
     pts, codes, source, ghosts, order, found_corners, failures, attempts = _core.clean(
         recording.times,
         recording.points,
@@ -341,9 +347,9 @@ def clean(
         _int("context", context, 0),
         _int("spline_max_gap", spline_max_gap, 0),
         _int("max_gap", max_gap, 0),
-        float(pca_variance),
+        variance,
         _int("pca_window", pca_window, 0),
-        _int("pca_min_complete", pca_min_complete, 0),
+        _int("pca_min_complete", pca_min_complete, 2),
     )
     missing_before = source < 0
     report = _report(missing_before, codes, ghosts, failures, attempts, found_corners or None)
@@ -400,7 +406,7 @@ class CleaningSteps:
                 if corners is None:
                     raise InvalidArgumentError("methods: 'edge' needs the towel layout", "methods")
                 pts, methods, failures, attempts = fill_edges(
-                    pts, methods, corners=corners, min_points=o.get("min_edge_points", 4)
+                    pts, methods, corners=corners, min_edge_points=o.get("min_edge_points", 4)
                 )
             elif name == "spline":
                 pts, methods, _ = fill_spline(

@@ -97,7 +97,7 @@ fn towel_edges(frame: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, Vec<usize>)> {
     let pts = ArrayView::new(f.data(), f.shape())
         .cloud("frame", 0)
         .py_err()?;
-    let layout = core_towel_edges(&pts).py_err()?;
+    let layout = frame.py().detach(|| core_towel_edges(&pts)).py_err()?;
     Ok((layout.order, layout.corners.to_vec()))
 }
 

@@ -148,3 +148,13 @@ def test_npz_round_trips(tmp_path: Path, rng: np.random.Generator) -> None:
     np.testing.assert_array_equal(dd.observations, d.observations)
     with pytest.raises(InvalidArgumentError):
         to_npz(tmp_path / "x.npz", "nope")  # type: ignore[arg-type]
+
+
+def test_round_trip_keeps_a_time_offset_and_all_absent_markers(tmp_path: Path) -> None:
+    pts = np.random.default_rng(3).normal(size=(5, 3, 3))
+    pts[:, 1] = np.nan
+    r = Recording((10 + np.arange(5)) / 100, pts, rate=100)
+    write_c3d(tmp_path / "o.c3d", r)
+    back = read_c3d(tmp_path / "o.c3d")
+    np.testing.assert_allclose(back.times, r.times)
+    assert np.isnan(back.points[:, 1]).all() and not np.isnan(back.points[:, [0, 2]]).any()

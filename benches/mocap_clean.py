@@ -35,7 +35,7 @@ from clothfold.mocap.towel import TowelMotionConfig, towel_motion
 def _core_only(rec) -> None:
     """The native call alone, without the Python wrapper's checks and report."""
     _core.clean(
-        rec.times, rec.points, 28, 0.01, 0.5, 0.05, True, "towel", None, ["edge"], 4, 3, 4, 12, 120, 0.9999, 240, 20
+        rec.times, rec.points, 28, 0.01, 0.5, 0.05, True, "towel", None, ["edge"], 4, 1, 3, 4, 12, 120, 0.9999, 240, 20
     )
 
 

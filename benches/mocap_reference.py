@@ -138,8 +138,11 @@ def _rebuild(present: list[tuple[int, np.ndarray]], missing: list[int]) -> list[
     return out
 
 
-def fill_edges_reference(points: np.ndarray, corners=(0, 9, 14, 23)) -> tuple[np.ndarray, int]:
-    """The paper's per-edge reconstruction of ring-ordered ``(T, K, 3)``: (points, failures)."""
+def fill_edges_reference(
+    points: np.ndarray, corners=(0, 9, 14, 23), max_extrapolation: int = 1
+) -> tuple[np.ndarray, int]:
+    """The paper's per-edge reconstruction of ring-ordered ``(T, K, 3)``: (points, failures).
+    Markers more than ``max_extrapolation`` positions beyond the edge's present ones are skipped."""
     t_n, k, _ = points.shape
     out = points.copy()
     ends = [*corners[1:], k]
@@ -154,7 +157,11 @@ def fill_edges_reference(points: np.ndarray, corners=(0, 9, 14, 23)) -> tuple[np
             miss = [j for j, r in enumerate(e) if not ok[r]]
             if not miss:
                 continue
-            got = _rebuild([(j, points[t, r]) for j, r in enumerate(e) if ok[r]], miss)
+            present = [j for j, r in enumerate(e) if ok[r]]
+            if present:
+                lo, hi = present[0] - max_extrapolation, present[-1] + max_extrapolation
+                miss = [j for j in miss if lo <= j <= hi]
+            got = _rebuild([(j, points[t, e[j]]) for j in present], miss)
             if got is None:
                 failures += 1
                 continue

@@ -18,7 +18,7 @@ from clothfold.mocap import clean
 from clothfold.mocap.capture import capture, score
 from clothfold.mocap.towel import TowelMotionConfig, towel_motion
 
-ORDERS = (("edge",), ("edge", "spline", "pca"), ("spline", "pca", "edge"), ("spline",), ("pca",))
+ORDERS = (("edge*",), ("edge",), ("edge", "spline", "pca"), ("spline", "pca", "edge"), ("spline",), ("pca",))
 
 
 def main() -> None:
@@ -35,7 +35,11 @@ def main() -> None:
         dropped += int(cap.dropped.sum())
         ghosts += cap.n_ghosts
         for order in ORDERS:
-            c = clean(cap.recording, methods=order)
+            # "edge*": the paper's method with no limit on extrapolation beyond an edge's markers.
+            unlimited = order == ("edge*",)
+            c = clean(
+                cap.recording, methods=("edge",) if unlimited else order, max_extrapolation=None if unlimited else 1
+            )
             s = score(cap, c.source, c.recording.points, c.methods)
             r = rows[order]
             r["err"].append(s.fill_errors)
@@ -59,7 +63,7 @@ def main() -> None:
             f"| {', '.join(order)} | {e.size} | {np.median(e):.2f} | {np.percentile(e, 95):.2f} | {e.max():.1f} "
             f"| {r['unf']} | {fail} |"
         )
-    d = rows[ORDERS[2]]
+    d = rows[ORDERS[3]]
     print()
     print(
         f"towel captures: ghosts kept {d['kept']}, true markers lost {d['lost']}, label swaps {d['swaps']}; "

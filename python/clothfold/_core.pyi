@@ -96,6 +96,7 @@ def fill_edges(
     methods: NDArray[np.uint8],
     corners: list[int],
     min_points: int,
+    max_extrapolation: int,
 ) -> tuple[NDArray[np.float64], NDArray[np.uint8], int, int]: ...
 def fill_spline(
     times: NDArray[np.float64],
@@ -125,6 +126,7 @@ def clean(
     corners: list[int] | None,
     methods: list[str],
     min_edge_points: int,
+    max_extrapolation: int,
     degree: int,
     context: int,
     spline_max_gap: int,

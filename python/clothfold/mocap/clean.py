@@ -211,14 +211,18 @@ def fill_edges(
     *,
     corners: Sequence[int] = (0, 9, 14, 23),
     min_edge_points: int = 4,
+    max_extrapolation: int | None = 1,
 ) -> tuple[NDArray[np.float64], NDArray[np.uint8], int, int]:
     """The paper's per-edge reconstruction of ring-ordered points ``(T, K, 3)``.
 
-    Returns the filled points, the methods, the failed and the attempted (frame, edge) counts.
+    Markers more than ``max_extrapolation`` ring positions beyond the outermost present marker
+    of their edge stay missing (``None``: no limit, as in the paper). Returns the filled
+    points, the methods, the failed and the attempted (frame, edge) counts.
     """
     p = as_float_array("points", points)
     m = initial_methods(p) if methods is None else np.ascontiguousarray(methods, dtype=np.uint8)
-    return _core.fill_edges(p, m, [int(c) for c in corners], _int("min_edge_points", min_edge_points, 0))
+    x = 2**62 if max_extrapolation is None else _int("max_extrapolation", max_extrapolation, 0)
+    return _core.fill_edges(p, m, [int(c) for c in corners], _int("min_edge_points", min_edge_points, 0), x)
 
 
 def fill_spline(
@@ -288,6 +292,7 @@ def clean(
     corners: Sequence[int] | None = None,
     methods: Sequence[Method] | None = None,
     min_edge_points: int = 4,
+    max_extrapolation: int | None = 1,
     degree: int = 3,
     context: int = 4,
     spline_max_gap: int = 12,
@@ -304,7 +309,8 @@ def clean(
     default is ``("spline", "pca")``. Each method fills what is still missing: ``"spline"``
     gaps of at most ``spline_max_gap`` frames, ``"pca"`` gaps of at most ``max_gap`` frames,
     ``"edge"`` (the paper's per-frame reconstruction) any frame whose edge keeps at least
-    ``min_edge_points`` markers. ``methods=("edge", "spline", "pca")`` is the paper's order;
+    ``min_edge_points`` markers, up to ``max_extrapolation`` positions beyond its outermost
+    present marker (``None``: no limit). ``methods=("edge", "spline", "pca")`` is the paper's order;
     ``docs/readme/mocap.md`` compares the orders on simulated captures.
 
     Example:
@@ -343,6 +349,7 @@ def clean(
         None if corners is None else [_int("corners", c, 0) for c in corners],
         [str(m) for m in methods],
         _int("min_edge_points", min_edge_points, 0),
+        2**62 if max_extrapolation is None else _int("max_extrapolation", max_extrapolation, 0),
         _int("degree", degree, 0),
         _int("context", context, 0),
         _int("spline_max_gap", spline_max_gap, 0),
@@ -406,7 +413,11 @@ class CleaningSteps:
                 if corners is None:
                     raise InvalidArgumentError("methods: 'edge' needs the towel layout", "methods")
                 pts, methods, failures, attempts = fill_edges(
-                    pts, methods, corners=corners, min_edge_points=o.get("min_edge_points", 4)
+                    pts,
+                    methods,
+                    corners=corners,
+                    min_edge_points=o.get("min_edge_points", 4),
+                    max_extrapolation=o.get("max_extrapolation", 1),
                 )
             elif name == "spline":
                 pts, methods, _ = fill_spline(

@@ -113,13 +113,14 @@ fn corners4(corners: &[usize]) -> PyResult<[usize; 4]> {
 
 /// The paper's per-edge reconstruction: (points, methods, failures, attempts).
 #[pyfunction]
-#[pyo3(signature = (points, methods, corners, min_points))]
+#[pyo3(signature = (points, methods, corners, min_points, max_extrapolation))]
 fn fill_edges<'py>(
     py: Python<'py>,
     points: &Bound<'py, PyAny>,
     methods: PyReadonlyArrayDyn<'py, u8>,
     corners: Vec<usize>,
     min_points: i64,
+    max_extrapolation: i64,
 ) -> PyResult<(F64Array<'py>, U8Array<'py>, usize, usize)> {
     let p = Borrowed::new("points", points)?;
     let (t, k) = stack_shape("points", p.shape())?;
@@ -127,8 +128,9 @@ fn fill_edges<'py>(
     let mut v = p.data().to_vec();
     let c = corners4(&corners)?;
     let n = count("min_edge_points", min_points)?;
+    let x = count("max_extrapolation", max_extrapolation)?;
     let r = py
-        .detach(|| core_fill_edges(&mut v, &mut m, t, k, &c, n))
+        .detach(|| core_fill_edges(&mut v, &mut m, t, k, &c, n, x))
         .py_err()?;
     Ok((
         f64_array(py, v, &[t, k, 3])?,
@@ -219,7 +221,7 @@ type CleanTuple<'py> = (
 
 /// The whole cleaning of raw points (T, P, 3) at times (T,).
 #[pyfunction]
-#[pyo3(signature = (times, points, n_markers, max_jump, gate_growth, max_gate, predict_velocity, layout, corners, methods, min_edge_points, degree, context, spline_max_gap, max_gap, pca_variance, pca_window, pca_min_complete))]
+#[pyo3(signature = (times, points, n_markers, max_jump, gate_growth, max_gate, predict_velocity, layout, corners, methods, min_edge_points, max_extrapolation, degree, context, spline_max_gap, max_gap, pca_variance, pca_window, pca_min_complete))]
 #[allow(clippy::too_many_arguments)]
 fn clean<'py>(
     py: Python<'py>,
@@ -234,6 +236,7 @@ fn clean<'py>(
     corners: Option<Vec<usize>>,
     methods: Vec<String>,
     min_edge_points: i64,
+    max_extrapolation: i64,
     degree: i64,
     context: i64,
     spline_max_gap: i64,
@@ -282,6 +285,7 @@ fn clean<'py>(
         layout,
         methods,
         min_edge_points: count("min_edge_points", min_edge_points)?,
+        max_extrapolation: count("max_extrapolation", max_extrapolation)?,
         spline: SplineOptions {
             degree: count("degree", degree)?,
             context: count("context", context)?,

@@ -37,6 +37,8 @@ pub struct CleanOptions {
     pub methods: Vec<FillMethod>,
     /// Present markers an edge needs for the paper's cubic (≥ 4).
     pub min_edge_points: usize,
+    /// How far (ring positions) the edge cubic may extrapolate beyond the present markers.
+    pub max_extrapolation: usize,
     /// Temporal polynomial fill.
     pub spline: SplineOptions,
     /// PCA fill.
@@ -51,6 +53,7 @@ impl Default for CleanOptions {
             layout: Layout::Towel { corners: None },
             methods: vec![FillMethod::Edge, FillMethod::Spline, FillMethod::Pca],
             min_edge_points: 4,
+            max_extrapolation: 1,
             spline: SplineOptions::default(),
             pca: PcaOptions::default(),
         }
@@ -138,6 +141,7 @@ pub fn clean(times: &[f64], raw: &[f64], slots: usize, options: &CleanOptions) -
                         k,
                         c,
                         options.min_edge_points,
+                        options.max_extrapolation,
                     )?;
                     edge_failures = counts.failures;
                     edge_attempts = counts.attempts;

@@ -46,8 +46,10 @@ pub struct EdgeFillCounts {
 /// markers of their edge, marking them [`FillMethod::Edge`] in `methods` `(T, K)`.
 ///
 /// `corners` are the ring positions of the towel's corners; `min_points ≥ 4` is how many present
-/// markers an edge needs for the cubic. A corner missing on both its edges gets the mean of the
-/// two reconstructions.
+/// markers an edge needs for the cubic; markers more than `max_extrapolation` positions beyond
+/// the outermost present marker of their edge are left missing (the cubic is unreliable
+/// there; `usize::MAX` extrapolates as far as needed). A corner missing on both its edges gets
+/// the mean of the two reconstructions.
 ///
 /// # Errors
 /// Mismatched lengths, invalid corners, `min_points < 4`.
@@ -58,6 +60,7 @@ pub fn fill_edges(
     k: usize,
     corners: &[usize; 4],
     min_points: usize,
+    max_extrapolation: usize,
 ) -> Result<EdgeFillCounts> {
     super::edges::check_corners(corners, k)?;
     if points.len() != frames * k * 3 || methods.len() != frames * k {
@@ -100,6 +103,16 @@ pub fn fill_edges(
             let present: Vec<(usize, Vector3<f64>)> = (0..edge.len())
                 .filter(|&j| ok(edge[j]))
                 .map(|j| (j, at(edge[j])))
+                .collect();
+            let (first, last) = match (present.first(), present.last()) {
+                (Some(a), Some(b)) => (a.0, b.0),
+                _ => (0, 0),
+            };
+            let missing: Vec<usize> = missing
+                .into_iter()
+                .filter(|&j| {
+                    j + max_extrapolation >= first && j <= last.saturating_add(max_extrapolation)
+                })
                 .collect();
             match rebuild_edge(&present, &missing, min_points) {
                 Some(rebuilt) => {
@@ -308,6 +321,21 @@ mod tests {
     }
 
     #[test]
+    fn extrapolation_is_limited() {
+        let ring = crate::mocap::edges::tests_support::ring();
+        let k = ring.len();
+        let mut pts: Vec<f64> = ring.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+        // Ring positions 0..=2 missing: on edge 0 they lie 3, 2 and 1 beyond the first present
+        // marker (3); on edge 3 (which ends at corner 0) position 0 is 1 beyond 27.
+        for r in 0..3 {
+            pts[3 * r..3 * r + 3].fill(f64::NAN);
+        }
+        let mut methods = super::super::fill_method::initial_methods(&pts);
+        fill_edges(&mut pts, &mut methods, 1, k, &[0, 9, 14, 23], 4, 1).unwrap();
+        assert_eq!(&methods[..3], &[1, 4, 1]);
+    }
+
+    #[test]
     fn fails_with_fewer_than_four_points() {
         let pts = arc_edge(6);
         let present: Vec<(usize, Vector3<f64>)> = [0, 2, 5].iter().map(|&j| (j, pts[j])).collect();
@@ -335,7 +363,7 @@ mod tests {
             pts[o..o + 3].fill(f64::NAN);
         }
         let mut methods = super::super::fill_method::initial_methods(&pts);
-        let c = fill_edges(&mut pts, &mut methods, 2, k, &[0, 9, 14, 23], 4).unwrap();
+        let c = fill_edges(&mut pts, &mut methods, 2, k, &[0, 9, 14, 23], 4, usize::MAX).unwrap();
         assert_eq!(c.failures, 1);
         assert_eq!(c.filled, 2);
         for r in [3usize, 4] {

@@ -542,6 +542,29 @@ mod tests {
     }
 
     #[test]
+    fn marker_back_from_a_gap_where_its_neighbours_moved_away() {
+        // Regression (found on a simulated towel capture): marker 0 stays put through a
+        // 10-frame gap while its three neighbours slide 8 cm; the neighbours' motion predicts
+        // it 8 cm off, beyond the gate, but its last position is right.
+        let mut data = Vec::new();
+        for t in 0..12 {
+            let shift = 0.008 * t as f64;
+            let m0 = if t == 0 || t == 11 {
+                [0.0, 0.0, 0.0]
+            } else {
+                [f64::NAN; 3]
+            };
+            data.extend_from_slice(&m0);
+            for p in [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.1, 0.1, 0.05]] {
+                data.extend_from_slice(&[p[0] + shift, p[1], p[2]]);
+            }
+        }
+        let t = track_markers(&data, 12, 4, 4, &TrackingOptions::default()).unwrap();
+        assert_eq!(t.source[11 * 4], 0);
+        assert_eq!(t.ghosts[11], 0);
+    }
+
+    #[test]
     fn frame_zero_must_show_all_markers() {
         let data = frame(&[[0.0, 0.0, 0.0]], 3);
         let err = track_markers(&data, 1, 3, 2, &TrackingOptions::default()).unwrap_err();

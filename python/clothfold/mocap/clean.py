@@ -127,15 +127,16 @@ def _report(
 ) -> CleaningReport:
     t, k = methods.shape
     gaps: list[Gap] = []
+    padded = np.zeros((t + 2, k), dtype=np.int8)
+    padded[1:-1] = missing_before
+    steps = np.diff(padded, axis=0)
+    cum = np.zeros((t + 1, k, len(METHOD_NAMES)), dtype=np.int64)
+    cum[1:] = np.cumsum(np.eye(len(METHOD_NAMES), dtype=np.int64)[methods], axis=0)
     for m in range(k):
-        col = missing_before[:, m].astype(np.int8)
-        edges = np.diff(np.concatenate([[0], col, [0]]))
-        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-        for s, e in zip(starts, ends, strict=True):
-            codes, counts = np.unique(methods[s:e, m], return_counts=True)
-            gaps.append(
-                Gap(m, int(s), int(e - s), {METHOD_NAMES[c]: int(n) for c, n in zip(codes, counts, strict=True)})
-            )
+        starts, ends = np.flatnonzero(steps[:, m] == 1), np.flatnonzero(steps[:, m] == -1)
+        counts = cum[ends, m] - cum[starts, m]
+        for s, e, c in zip(starts.tolist(), ends.tolist(), counts.tolist(), strict=True):
+            gaps.append(Gap(m, s, e - s, {METHOD_NAMES[i]: n for i, n in enumerate(c) if n}))
     codes, counts = np.unique(methods, return_counts=True)
     by_method = {name: 0 for name in METHOD_NAMES}
     by_method.update({METHOD_NAMES[c]: int(n) for c, n in zip(codes, counts, strict=True)})
@@ -209,15 +210,19 @@ def fill_edges(
     methods: ArrayLike | None = None,
     *,
     corners: Sequence[int] = (0, 9, 14, 23),
-    min_points: int = 4,
+    min_edge_points: int = 4,
+    max_extrapolation: int | None = 1,
 ) -> tuple[NDArray[np.float64], NDArray[np.uint8], int, int]:
     """The paper's per-edge reconstruction of ring-ordered points ``(T, K, 3)``.
 
-    Returns the filled points, the methods, the failed and the attempted (frame, edge) counts.
+    Markers more than ``max_extrapolation`` ring positions beyond the outermost present marker
+    of their edge stay missing (``None``: no limit, as in the paper). Returns the filled
+    points, the methods, the failed and the attempted (frame, edge) counts.
     """
     p = as_float_array("points", points)
     m = initial_methods(p) if methods is None else np.ascontiguousarray(methods, dtype=np.uint8)
-    return _core.fill_edges(p, m, [int(c) for c in corners], _int("min_points", min_points, 0))
+    x = 2**62 if max_extrapolation is None else _int("max_extrapolation", max_extrapolation, 0)
+    return _core.fill_edges(p, m, [int(c) for c in corners], _int("min_edge_points", min_edge_points, 0), x)
 
 
 def fill_spline(
@@ -287,6 +292,7 @@ def clean(
     corners: Sequence[int] | None = None,
     methods: Sequence[Method] | None = None,
     min_edge_points: int = 4,
+    max_extrapolation: int | None = 1,
     degree: int = 3,
     context: int = 4,
     spline_max_gap: int = 12,
@@ -303,7 +309,8 @@ def clean(
     default is ``("spline", "pca")``. Each method fills what is still missing: ``"spline"``
     gaps of at most ``spline_max_gap`` frames, ``"pca"`` gaps of at most ``max_gap`` frames,
     ``"edge"`` (the paper's per-frame reconstruction) any frame whose edge keeps at least
-    ``min_edge_points`` markers. ``methods=("edge", "spline", "pca")`` is the paper's order;
+    ``min_edge_points`` markers, up to ``max_extrapolation`` positions beyond its outermost
+    present marker (``None``: no limit). ``methods=("edge", "spline", "pca")`` is the paper's order;
     ``docs/readme/mocap.md`` compares the orders on simulated captures.
 
     Example:
@@ -324,6 +331,12 @@ def clean(
     if isinstance(methods, str):
         raise InvalidArgumentError("methods: must be a sequence of method names, not one string", "methods")
     check_times(recording.times, min_frames=2)
+    if degree not in (3, 5):
+        raise InvalidArgumentError(f"degree: must be 3 or 5, got {degree!r}", "degree")
+    _int("min_edge_points", min_edge_points, 4)
+    variance = float(pca_variance)
+    if not 0.0 < variance <= 1.0:
+        raise InvalidArgumentError(f"pca_variance: must be in (0, 1], got {pca_variance}", "pca_variance")
     pts, codes, source, ghosts, order, found_corners, failures, attempts = _core.clean(
         recording.times,
         recording.points,
@@ -336,13 +349,14 @@ def clean(
         None if corners is None else [_int("corners", c, 0) for c in corners],
         [str(m) for m in methods],
         _int("min_edge_points", min_edge_points, 0),
+        2**62 if max_extrapolation is None else _int("max_extrapolation", max_extrapolation, 0),
         _int("degree", degree, 0),
         _int("context", context, 0),
         _int("spline_max_gap", spline_max_gap, 0),
         _int("max_gap", max_gap, 0),
-        float(pca_variance),
+        variance,
         _int("pca_window", pca_window, 0),
-        _int("pca_min_complete", pca_min_complete, 0),
+        _int("pca_min_complete", pca_min_complete, 2),
     )
     missing_before = source < 0
     report = _report(missing_before, codes, ghosts, failures, attempts, found_corners or None)
@@ -399,7 +413,11 @@ class CleaningSteps:
                 if corners is None:
                     raise InvalidArgumentError("methods: 'edge' needs the towel layout", "methods")
                 pts, methods, failures, attempts = fill_edges(
-                    pts, methods, corners=corners, min_points=o.get("min_edge_points", 4)
+                    pts,
+                    methods,
+                    corners=corners,
+                    min_edge_points=o.get("min_edge_points", 4),
+                    max_extrapolation=o.get("max_extrapolation", 1),
                 )
             elif name == "spline":
                 pts, methods, _ = fill_spline(

@@ -6,7 +6,8 @@
 //! assignment (no two points to one marker, solved exactly on the groups whose gates overlap),
 //! a marker seen in the previous frame is predicted at constant velocity, and a marker missing
 //! for `a` frames keeps its label: it is matched, after the others, against its last position
-//! moved as its nearest neighbours moved since then, with a gate that grows with `a`.
+//! and against that position moved as its nearest neighbours moved since then (whichever is
+//! nearer), with a gate that grows with `a`.
 
 use nalgebra::Point3;
 
@@ -135,6 +136,7 @@ pub fn track_markers(
                 }
             }
             matcher.predicted[m] = pred;
+            matcher.alternative[m] = None;
             matcher.gate[m] = if last_frame[m] + 1 == t {
                 options.max_jump
             } else {
@@ -166,6 +168,7 @@ pub fn track_markers(
                 let age = (t - last_frame[m]) as f64;
                 matcher.gate[m] = (options.max_jump * (1.0 + options.gate_growth * (age - 1.0)))
                     .min(options.max_gate.max(options.max_jump));
+                matcher.alternative[m] = Some(last[m]);
                 matcher.predicted[m] =
                     neighbour_prediction(&out.points, k, m, last_frame[m], &last[m], &found, frame);
             }
@@ -285,6 +288,9 @@ fn check_options(o: &TrackingOptions) -> Result<()> {
 /// Per-frame matching state, reused across frames to avoid allocation.
 struct Matcher {
     predicted: Vec<[f64; 3]>,
+    /// A second prediction per marker (its last position, for markers back from a gap); the
+    /// distance of a point is to the nearer of the two.
+    alternative: Vec<Option<[f64; 3]>>,
     gate: Vec<f64>,
     point_of: Vec<Option<usize>>,
     /// Candidate (point slot, distance) pairs within each marker's gate.
@@ -298,6 +304,7 @@ impl Matcher {
     fn new(k: usize) -> Self {
         Matcher {
             predicted: vec![[0.0; 3]; k],
+            alternative: vec![None; k],
             gate: vec![0.0; k],
             point_of: vec![None; k],
             marker_candidates: vec![Vec::new(); k],
@@ -322,8 +329,13 @@ impl Matcher {
             }
             n_present += 1;
             for m in 0..k {
-                let q = &self.predicted[m];
-                let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                let dist2 = |q: &[f64; 3]| {
+                    (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)
+                };
+                let mut d2 = dist2(&self.predicted[m]);
+                if let Some(a) = &self.alternative[m] {
+                    d2 = d2.min(dist2(a));
+                }
                 if self.gate[m] >= 0.0 && d2 <= self.gate[m] * self.gate[m] {
                     self.marker_candidates[m].push((s, d2.sqrt()));
                     self.point_degree[s] += 1;
@@ -477,6 +489,79 @@ mod tests {
         let t = track_markers(&data, 6, 1, 1, &opts).unwrap();
         assert_eq!(t.source[5], 0);
         assert_eq!(t.ghosts[5], 0);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn shuffled_frames_with_far_ghosts_keep_their_labels(
+            k in 1usize..10,
+            frames in 2usize..30,
+            seed in 0u64..u64::MAX,
+        ) {
+            // Markers on a line 10 cm apart, drifting 2 mm per frame; each frame shuffled
+            // with one ghost 1 m away. Every marker must keep its frame-0 label.
+            let mut state = seed | 1;
+            let mut next = || {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                state
+            };
+            let slots = k + 1;
+            let mut data = Vec::new();
+            let mut truth_of_slot = Vec::new();
+            for t in 0..frames {
+                let mut order: Vec<usize> = (0..slots).collect();
+                if t > 0 {
+                    for i in (1..slots).rev() {
+                        order.swap(i, (next() % (i as u64 + 1)) as usize);
+                    }
+                }
+                for &s in &order {
+                    if s < k {
+                        data.extend_from_slice(&[0.1 * s as f64 + 0.002 * t as f64, 0.0, 0.0]);
+                    } else if t > 0 {
+                        data.extend_from_slice(&[0.0, 1.0, 0.0]);
+                    } else {
+                        data.extend_from_slice(&[f64::NAN; 3]);
+                    }
+                    truth_of_slot.push(s);
+                }
+            }
+            let r = track_markers(&data, frames, slots, k, &TrackingOptions::default()).unwrap();
+            let label_truth: Vec<usize> = (0..k).map(|m| truth_of_slot[r.source[m] as usize]).collect();
+            for t in 1..frames {
+                proptest::prop_assert_eq!(r.ghosts[t], 1);
+                for (m, truth) in label_truth.iter().enumerate() {
+                    let s = r.source[t * k + m];
+                    proptest::prop_assert!(s >= 0);
+                    proptest::prop_assert_eq!(truth_of_slot[t * slots + s as usize], *truth);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn marker_back_from_a_gap_where_its_neighbours_moved_away() {
+        // Regression (found on a simulated towel capture): marker 0 stays put through a
+        // 10-frame gap while its three neighbours slide 8 cm; the neighbours' motion predicts
+        // it 8 cm off, beyond the gate, but its last position is right.
+        let mut data = Vec::new();
+        for t in 0..12 {
+            let shift = 0.008 * t as f64;
+            let m0 = if t == 0 || t == 11 {
+                [0.0, 0.0, 0.0]
+            } else {
+                [f64::NAN; 3]
+            };
+            data.extend_from_slice(&m0);
+            for p in [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.1, 0.1, 0.05]] {
+                data.extend_from_slice(&[p[0] + shift, p[1], p[2]]);
+            }
+        }
+        let t = track_markers(&data, 12, 4, 4, &TrackingOptions::default()).unwrap();
+        assert_eq!(t.source[11 * 4], 0);
+        assert_eq!(t.ghosts[11], 0);
     }
 
     #[test]

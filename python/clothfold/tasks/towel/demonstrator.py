@@ -23,10 +23,15 @@ from numpy.typing import NDArray
 from scipy.interpolate import PchipInterpolator
 
 from clothfold.exceptions import InvalidArgumentError
+from clothfold.mocap.capture import CaptureConfig
 from clothfold.sim import Air, Cloth, Grasp, Scene, SimResult, Table, simulate_many, towel
 from clothfold.tasks.towel.metrics import fold_quality
 
-__all__ = ["Demonstration", "Swing", "SwingFamily", "TowelTask", "demonstrate", "simulate_swings"]
+__all__ = ["TOWEL_CAPTURE", "Demonstration", "Swing", "SwingFamily", "TowelTask", "demonstrate", "simulate_swings"]
+
+#: The capture of the towel's markers: they sit on its rim, so the cameras see them from either
+#: side of the cloth (the cloth still occludes them when it lies between marker and camera).
+TOWEL_CAPTURE = CaptureConfig(one_sided=False)
 
 
 @dataclass(frozen=True)

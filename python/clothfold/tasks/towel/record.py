@@ -13,7 +13,7 @@ from tqdm import tqdm
 
 from clothfold.mocap import write_c3d
 from clothfold.mocap.capture import CaptureConfig, capture
-from clothfold.tasks.towel.demonstrator import Demonstration, TowelTask, demonstrate
+from clothfold.tasks.towel.demonstrator import TOWEL_CAPTURE, Demonstration, TowelTask, demonstrate
 
 __all__ = ["RecordedSet", "record_demonstrations"]
 
@@ -40,8 +40,10 @@ def record_demonstrations(
     config: CaptureConfig | None = None,
     progress: bool = True,
 ) -> RecordedSet:
-    """Generates ``n`` successful demonstrations (seeded), captures each and writes the files."""
+    """Generates ``n`` successful demonstrations (seeded), captures each (by default with
+    :data:`TOWEL_CAPTURE`) and writes the files."""
     task = task or TowelTask()
+    config = config or TOWEL_CAPTURE
     rng = np.random.default_rng(seed)
     directory = Path(out)
     directory.mkdir(parents=True, exist_ok=True)

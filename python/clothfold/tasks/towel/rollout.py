@@ -22,7 +22,7 @@ from clothfold.registration import reward
 from clothfold.robot import Robot
 from clothfold.robot.trajectory import JointTrajectory, solve_trajectory
 from clothfold.sim import Grasp, simulate
-from clothfold.tasks.towel.demonstrator import TowelTask
+from clothfold.tasks.towel.demonstrator import TOWEL_CAPTURE, TowelTask
 from clothfold.trajectory import FIXED_FRAMES, resample_at, to_fixed
 
 __all__ = ["ACTION_CHANNELS", "Rollout", "RolloutConfig", "action_hands", "execute"]
@@ -42,8 +42,7 @@ class RolloutConfig:
         orientation: gripper orientation for the IK (``"down"``: pinch pointing down).
         robot_body: whether the robot's links collide with the towel.
         max_jump: the cleaning's matching gate, m (the towel moves fast during the swing).
-        capture: the capture system's settings; the towel's markers sit on its rim, so they are
-            seen from both sides (``one_sided=False``).
+        capture: the capture system's settings (the demonstrations' by default).
     """
 
     observe: Literal["capture", "exact"] = "capture"
@@ -51,7 +50,7 @@ class RolloutConfig:
     orientation: str | None = "down"
     robot_body: bool = True
     max_jump: float = 0.04
-    capture: CaptureConfig = field(default_factory=lambda: CaptureConfig(one_sided=False))
+    capture: CaptureConfig = TOWEL_CAPTURE
 
 
 @dataclass(frozen=True)

@@ -106,6 +106,7 @@ def _record(phase: str, r: Rollout) -> dict[str, Any]:
         "slowed": float(r.trajectory.slowed.mean()),
         "collisions": len(r.trajectory.collisions),
         "max_ik_error_m": float(r.trajectory.error.max()),
+        "leftover_samples": r.leftover_samples,
     }
 
 

@@ -65,6 +65,8 @@ class Rollout:
         markers: ``(T, 28, 3)`` the simulator's markers; ``observed`` as the capture saw them.
         observation: ``(150, 85)`` the fixed-length observation O.
         reward: Algorithm 1's reward; ``fold_quality``: ground truth (0-1).
+        leftover_samples: marker samples the cleaning could not rebuild, filled here by linear
+            interpolation in time (held at the ends) so that O is complete.
         final_positions: ``(N, 3)`` the towel's particles at the end.
     """
 
@@ -77,6 +79,7 @@ class Rollout:
     observed: NDArray[np.float64] = field(repr=False)
     observation: NDArray[np.float64] = field(repr=False)
     reward: float
+    leftover_samples: int
     fold_quality: float
     final_positions: NDArray[np.float64] = field(repr=False)
 
@@ -100,6 +103,20 @@ def action_hands(action: ArrayLike, frame_rate: float) -> tuple[NDArray[np.float
     return times, hands
 
 
+def _fill_leftover(times: NDArray[np.float64], points: NDArray[np.float64]) -> tuple[NDArray[np.float64], int]:
+    """Linear interpolation in time of the samples the cleaning left missing (held constant
+    past the last seen sample); a marker never seen is an error."""
+    out = points.copy()
+    missing = ~np.isfinite(out).all(axis=2)
+    for k in np.flatnonzero(missing.any(axis=0)):
+        seen = ~missing[:, k]
+        if not seen.any():
+            raise ClothfoldError(f"marker {k} was never seen in the rollout's capture")
+        for c in range(3):
+            out[missing[:, k], k, c] = np.interp(times[missing[:, k]], times[seen], out[seen, k, c])
+    return out, int(missing.sum())
+
+
 def execute(
     task: TowelTask,
     robot: Robot,
@@ -111,8 +128,7 @@ def execute(
 ) -> Rollout:
     """Executes ``action`` on ``robot`` in the simulated scene and rewards it against
     ``training_finals (S, 28, 3)``. Reach and speed failures are part of the result (the towel
-    follows what the grippers really did); a capture that cannot be cleaned raises
-    :class:`ClothfoldError`."""
+    follows what the grippers really did), and so are samples the cleaning could not rebuild."""
     config = config or RolloutConfig()
     times, targets = action_hands(action, task.frame_rate)
     traj = solve_trajectory(robot, targets, times, orientation=config.orientation, method=config.ik_method, rng=rng)
@@ -136,7 +152,7 @@ def execute(
     )
     assert result.positions is not None
     if config.observe == "exact":
-        observed = result.markers
+        observed, leftover = result.markers, 0
     else:
         cap = capture(
             result.times,
@@ -147,9 +163,7 @@ def execute(
             rng=rng,
         )
         cleaned = clean(cap.recording, n_markers=result.markers.shape[1], max_jump=config.max_jump)
-        observed = cleaned.recording.points
-        if not np.all(np.isfinite(observed[-1])):
-            raise ClothfoldError("the rollout's final frame could not be rebuilt from the capture")
+        observed, leftover = _fill_leftover(result.times, cleaned.recording.points)
     observation = to_fixed(result.times, observed, n=FIXED_FRAMES)
     final = observation[-1, 1:].reshape(-1, 3)
     r = reward(training_finals, final)
@@ -163,6 +177,7 @@ def execute(
         observed=observed,
         observation=observation,
         reward=r,
+        leftover_samples=leftover,
         fold_quality=task.quality(cloth, result.positions[-1]),
         final_positions=result.positions[-1],
     )

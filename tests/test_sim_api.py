@@ -129,7 +129,7 @@ def test_release_lets_go_and_start_takes_hold() -> None:
     held = Grasp([0], path=c.positions[[0]], release=0.5)
     r = simulate(c, Scene(), [held], duration=1.0, record=("positions",))
     assert r.positions is not None
-    assert r.positions[60, 0, 2] == pytest.approx(10.0)
+    assert r.positions[59, 0, 2] == 10.0  # held until the release at frame 60
     assert r.positions[-1, 0, 2] < 9.9
     late = Grasp([0], path=[[0.0, 0.0, 10.0]], start=0.5)
     r = simulate(c, Scene(), [late], duration=1.0, record=("positions",))

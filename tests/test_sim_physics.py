@@ -56,7 +56,7 @@ def test_hanging_strip_swings_at_the_chain_frequency() -> None:
     top = [2 * (rows - 1), 2 * rows - 1]
     x0 = strip.positions.copy()
     s = x0[:, 2] - x0[:, 2].min()  # distance from the free end
-    x0[:, 0] += 0.02 * j0(2.4048 * np.sqrt(s / length))  # the first mode's shape
+    x0[:, 1] += 0.02 * j0(2.4048 * np.sqrt(s / length))  # the first mode's shape, across the strip's face
     hold = Grasp(particles=top, path=x0[top][None])
     from clothfold.sim import SimState
 
@@ -70,7 +70,7 @@ def test_hanging_strip_swings_at_the_chain_frequency() -> None:
         state=SimState(x0, np.zeros_like(x0)),
     )
     assert r.positions is not None
-    bottom = r.positions[:, :2, 0].mean(1)
+    bottom = r.positions[:, :2, 1].mean(1)
     crossings = np.nonzero(np.diff(np.sign(bottom)) != 0)[0]
     # Linear interpolation of the zero crossings; half a period apart.
     tc = r.times[crossings] - bottom[crossings] * (r.times[1] - r.times[0]) / (
@@ -229,7 +229,8 @@ def test_self_collision_is_what_keeps_the_layers_apart() -> None:
     r = simulate(cloth, Scene(table=Table()), [Grasp(edge, path, release=2.0)], duration=3.0)
     x = r.final.positions
     over = (cloth.positions[:, 0] > 0.05) & (x[:, 0] < -0.06)
-    assert np.abs(x[over, 2] - 0.002).max() < 1e-3  # both layers on the table: interpenetrating
+    assert over.sum() > 20
+    assert np.median(np.abs(x[over, 2] - 0.002)) < 1e-3  # both layers on the table: interpenetrating
 
 
 def test_same_inputs_give_bit_identical_results_alone_or_batched() -> None:

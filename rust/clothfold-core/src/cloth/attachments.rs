@@ -67,15 +67,88 @@ pub fn geodesic(adj: &[Vec<(usize, f64)>], rest: &[Vector3<f64>], source: usize)
     dist
 }
 
-/// Tethers from every particle not in `anchors` to every anchor that reaches it.
-pub fn tethers(adj: &[Vec<(usize, f64)>], rest: &[Vector3<f64>], anchors: &[usize]) -> Vec<Tether> {
+/// Whether straight rest distances are the geodesic ones: the rest sheet is flat and convex
+/// (its area equals that of the convex hull of its vertices in its plane), as a towel is.
+pub fn straight_is_geodesic(rest: &[Vector3<f64>], triangles: &[[usize; 3]], area: f64) -> bool {
+    let Some(t) = triangles.first() else {
+        return false;
+    };
+    let n = (rest[t[1]] - rest[t[0]])
+        .cross(&(rest[t[2]] - rest[t[0]]))
+        .normalize();
+    let scale = rest
+        .iter()
+        .map(|p| (p - rest[t[0]]).norm())
+        .fold(0.0, f64::max);
+    if rest
+        .iter()
+        .any(|p| (p - rest[t[0]]).dot(&n).abs() > 1e-9 * scale.max(1.0))
+    {
+        return false;
+    }
+    let u = (rest[t[1]] - rest[t[0]]).normalize();
+    let v = n.cross(&u);
+    let mut pts: Vec<(f64, f64)> = rest
+        .iter()
+        .map(|p| ((p - rest[t[0]]).dot(&u), (p - rest[t[0]]).dot(&v)))
+        .collect();
+    (hull_area(&mut pts) - area).abs() <= 1e-9 * area.max(1e-12)
+}
+
+/// Area of the convex hull of 2-D points (Andrew's monotone chain).
+fn hull_area(pts: &mut [(f64, f64)]) -> f64 {
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64)> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    let m = hull.len();
+    0.5 * (0..m)
+        .map(|k| {
+            let (a, b) = (hull[k], hull[(k + 1) % m]);
+            a.0 * b.1 - b.0 * a.1
+        })
+        .sum::<f64>()
+        .abs()
+}
+
+/// Tethers from every particle not in `anchors` to every anchor that reaches it, at the
+/// geodesic rest distance: the straight one when `straight` (see [`straight_is_geodesic`]),
+/// otherwise the shortest path along the mesh edges (an upper bound, so never too tight).
+pub fn tethers(
+    adj: &[Vec<(usize, f64)>],
+    rest: &[Vector3<f64>],
+    anchors: &[usize],
+    straight: bool,
+) -> Vec<Tether> {
     let mut held = vec![false; adj.len()];
     for &a in anchors {
         held[a] = true;
     }
     let mut out = Vec::new();
     for &a in anchors {
-        let d = geodesic(adj, rest, a);
+        let d = if straight {
+            rest.iter().map(|p| (p - rest[a]).norm()).collect()
+        } else {
+            geodesic(adj, rest, a)
+        };
         for (i, &limit) in d.iter().enumerate() {
             if !held[i] && limit.is_finite() {
                 out.push(Tether {
@@ -118,11 +191,37 @@ mod tests {
         let adj = adjacency(4, &[(0, 1, 1.0), (1, 2, 0.1), (2, 3, 1.0)]);
         let d = geodesic(&adj, &rest, 0);
         assert!((d[3] - 2.1).abs() < 1e-12);
-        let t = tethers(&adj, &rest, &[0]);
+        let t = tethers(&adj, &rest, &[0], false);
         assert_eq!(t.len(), 3);
         let mut p = rest.clone();
         p[3] = Vector3::new(5.0, 0.0, 0.0);
         project_tethers(&t, &mut p);
         assert!((p[3].norm() - 2.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_flat_convex_sheet_takes_straight_tethers_an_l_shape_does_not() {
+        use crate::cloth::mesh::{grid, Mesh, Plane};
+        let (v, t) = grid(1.0, 0.5, 5, 3, [0.0; 3], Plane::Xz).unwrap();
+        let m = Mesh::new(&v, &t, 1.0).unwrap();
+        assert!(straight_is_geodesic(&m.rest, &m.triangles, m.area()));
+        let l_shape: Vec<[usize; 3]> = m
+            .triangles
+            .iter()
+            .copied()
+            .filter(|t| !t.contains(&14))
+            .collect();
+        let area: f64 = l_shape
+            .iter()
+            .map(|t| {
+                0.5 * (m.rest[t[1]] - m.rest[t[0]])
+                    .cross(&(m.rest[t[2]] - m.rest[t[0]]))
+                    .norm()
+            })
+            .sum();
+        assert!(!straight_is_geodesic(&m.rest, &l_shape, area));
+        let mut bent = m.rest.clone();
+        bent[7].y += 0.1;
+        assert!(!straight_is_geodesic(&bent, &m.triangles, m.area()));
     }
 }

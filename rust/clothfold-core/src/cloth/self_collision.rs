@@ -59,11 +59,6 @@ impl SelfCollision {
         self.pairs.len()
     }
 
-    fn excluded(&self, q: usize, t: &[usize; 3]) -> bool {
-        t.iter()
-            .any(|&v| v == q || self.neighbours[q].binary_search(&(v as u32)).is_ok())
-    }
-
     /// Rebuilds the candidate pairs for positions `x` and velocities `v` over the coming
     /// `dt`: each particle's and triangle's box covers its straight-line motion over `dt`, grown
     /// by half that motion (for acceleration), `slack` and the thickness; boxes are hashed into
@@ -143,9 +138,14 @@ impl SelfCollision {
         self.pairs.clear();
         let mut seen = vec![u32::MAX; triangles.len()];
         let mut found: Vec<u32> = Vec::new();
+        let mut near = vec![u32::MAX; n];
         for q in 0..n {
             let (a, b) = (cell_of(&lo[q]), cell_of(&hi[q]));
             found.clear();
+            near[q] = q as u32;
+            for &k in &self.neighbours[q] {
+                near[k as usize] = q as u32;
+            }
             for cx in a[0]..=b[0] {
                 for cy in a[1]..=b[1] {
                     for cz in a[2]..=b[2] {
@@ -156,8 +156,9 @@ impl SelfCollision {
                             }
                             seen[f as usize] = q as u32;
                             let (l, h) = (&tri_lo[f as usize], &tri_hi[f as usize]);
+                            let t = &triangles[f as usize];
                             if (0..3).all(|d| lo[q][d] <= h[d] && hi[q][d] >= l[d])
-                                && !self.excluded(q, &triangles[f as usize])
+                                && t.iter().all(|&v| near[v] != q as u32)
                             {
                                 found.push(f);
                             }

@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use crate::cloth::aero::{add_air_forces, Air};
-use crate::cloth::attachments::{adjacency, tethers, Tether};
+use crate::cloth::attachments::{adjacency, straight_is_geodesic, tethers, Tether};
 use crate::cloth::contact::{table_contact, Table};
 use crate::cloth::grasp::{check_overlaps, Grasp};
 use crate::cloth::integrator::{Integrator, State, Substep};
@@ -270,14 +270,16 @@ pub fn simulate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> 
         .map(|(e, _)| (e[0], e[1], (mesh.rest[e[0]] - mesh.rest[e[1]]).norm()))
         .collect();
     let adj = adjacency(n, &edges);
+    let straight = straight_is_geodesic(&mesh.rest, &mesh.triangles, mesh.area());
     let mut self_collision = scene.self_collision.then(|| {
         let pairs: Vec<(usize, usize)> = edges.iter().map(|&(i, j, _)| (i, j)).collect();
         SelfCollision::new(n, &pairs, cloth.thickness)
     });
-    let constraints = xpbd::Constraints::new(&cloth.springs, h);
+    let mut constraints = xpbd::Constraints::new(&cloth.springs, h);
     let mut scratch = xpbd::Scratch::new(n);
     let mut external = vec![Vector3::zeros(); n];
     let mut inv_mass: Vec<f64> = mesh.mass.iter().map(|m| 1.0 / m).collect();
+    constraints.set_inverse_masses(&inv_mass);
     let mut offsets: Vec<Vec<Vector3<f64>>> = grasps
         .iter()
         .map(|g| vec![Vector3::zeros(); g.particles.len()])
@@ -389,8 +391,9 @@ pub fn simulate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> 
                         }
                     }
                 }
+                constraints.set_inverse_masses(&inv_mass);
                 tether_list = if o.long_range_attachments && o.integrator == Integrator::Xpbd {
-                    tethers(&adj, &mesh.rest, &anchors)
+                    tethers(&adj, &mesh.rest, &anchors, straight)
                 } else {
                     Vec::new()
                 };
@@ -408,8 +411,8 @@ pub fn simulate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> 
                     }
                 }
             }
-            external.iter_mut().for_each(|f| *f = Vector3::zeros());
-            if let Some(air) = &scene.air {
+            if let (0, Some(air)) = (sub, &scene.air) {
+                external.iter_mut().for_each(|f| *f = Vector3::zeros());
                 add_air_forces(
                     air,
                     air.velocity_at(t0, o.frame_rate),

@@ -14,6 +14,8 @@ pub struct Constraints {
     compliance: Vec<f64>,
     /// Damping γ = α̃ β̃ / h = c / (k h), c the spring's damping coefficient.
     damping: Vec<f64>,
+    /// `1 / ((1 + γ)(w_i + w_j) + α̃)` for the current inverse masses, 0 when both are held.
+    inv_denominator: Vec<f64>,
 }
 
 impl Constraints {
@@ -30,6 +32,20 @@ impl Constraints {
                 .iter()
                 .map(|s| s.damping / (s.stiffness * h))
                 .collect(),
+            inv_denominator: vec![0.0; springs.len()],
+        }
+    }
+
+    /// Updates the cached denominators for inverse masses `w` (call when grasps change).
+    pub fn set_inverse_masses(&mut self, w: &[f64]) {
+        for c in 0..self.rest.len() {
+            let [i, j] = self.ends[c];
+            let wsum = w[i as usize] + w[j as usize];
+            self.inv_denominator[c] = if wsum == 0.0 {
+                0.0
+            } else {
+                1.0 / ((1.0 + self.damping[c]) * wsum + self.compliance[c])
+            };
         }
     }
 }
@@ -52,7 +68,8 @@ impl Scratch {
     }
 }
 
-/// One XPBD substep: predict, one sweep over the springs, the tethers, then `collide` (which
+/// One XPBD substep (the constraints' denominators must match `sub.inv_mass`, see
+/// [`Constraints::set_inverse_masses`]): predict, one sweep over the springs, the tethers, then `collide` (which
 /// projects the predicted positions out of obstacles and applies friction), then the velocity
 /// update `v = (p − x) / h`.
 pub fn step(
@@ -81,22 +98,20 @@ pub fn step(
     let (p, x_prev) = (&mut scratch.p, &scratch.x_prev);
     let w = sub.inv_mass;
     for c in 0..constraints.rest.len() {
-        let [i, j] = constraints.ends[c];
-        let (i, j) = (i as usize, j as usize);
-        let wsum = w[i] + w[j];
-        if wsum == 0.0 {
+        let inv_denominator = constraints.inv_denominator[c];
+        if inv_denominator == 0.0 {
             continue;
         }
+        let [i, j] = constraints.ends[c];
+        let (i, j) = (i as usize, j as usize);
         let d = p[j] - p[i];
         let l = d.norm();
         if l == 0.0 {
             continue;
         }
         let n = d / l;
-        let gamma = constraints.damping[c];
         let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
-        let dl = -(l - constraints.rest[c] + gamma * relative)
-            / ((1.0 + gamma) * wsum + constraints.compliance[c]);
+        let dl = -(l - constraints.rest[c] + constraints.damping[c] * relative) * inv_denominator;
         p[i] -= n * (w[i] * dl);
         p[j] += n * (w[j] * dl);
     }

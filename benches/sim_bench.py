@@ -3,15 +3,17 @@
 The scene of issue 3: a 0.5 x 0.5 m towel of n x n particles (n = 16, 32, 64), lying flat at
 0.4 m, pinned at two adjacent corners, falls and swings for 5 s onto a ground plane; output at
 120 Hz. Each simulator runs at the fewest substeps per frame that keep it stable: structural
-strain below 10 % at every frame and no particle more than 1 cm into the ground. Printed: wall
-seconds per simulated second, the substeps found, the strain, and each peer's ratio to ours.
+strain below 10 % at every frame and no particle more than 1 cm into the ground. Printed: CPU
+seconds per simulated second (process time of the one thread doing the work, so that other jobs
+on a shared machine do not inflate it), the substeps found, the strain, and each peer's ratio
+to ours.
 
 Peers: a vectorised numpy mass-spring with symplectic Euler (the same springs and masses as
 ours), and PyBullet's btSoftBody cloth (mass-spring soft body, anchors at the two corners, a
 plane). MuJoCo and Warp/Newton are not installed here and are not run. Everything runs on one
 core (``RAYON_NUM_THREADS=1``; one simulation at a time, so ours is single-threaded anyway).
 
-Usage: ``python benches/sim_bench.py [--sizes 16 32 64] [--quick]``
+Usage: ``python benches/sim_bench.py [--sizes 16 32 64]``
 """
 
 from __future__ import annotations
@@ -50,10 +52,12 @@ def run_ours(n: int, substeps: int, duration: float) -> tuple[float, float, floa
     cloth = towel(n)
     hold = [Grasp([0], cloth.positions[[0]]), Grasp([n - 1], cloth.positions[[n - 1]])]
     scene = Scene(table=Table(top=0.0, friction=0.5), air=Air(), self_collision=True)
+    start = time.process_time()
     r = simulate(cloth, scene, hold, duration=duration, substeps=substeps, record=("positions",))
+    cpu = time.process_time() - start
     assert r.positions is not None
     depth = float(-(r.positions[:, :, 2].min()))
-    return r.stats.wall_time / duration, r.stats.max_strain, depth
+    return cpu / duration, r.stats.max_strain, depth
 
 
 # --- numpy symplectic Euler -----------------------------------------------------------------
@@ -78,7 +82,7 @@ def _run_numpy(n: int, substeps: int, duration: float) -> tuple[float, float, fl
     g = np.array([0.0, 0.0, -9.81])
     frames = round(duration * RATE)
     worst, depth = 0.0, 0.0
-    start = time.perf_counter()
+    start = time.process_time()
     for _ in range(frames):
         for _ in range(substeps):
             d = x[j] - x[i]
@@ -95,9 +99,9 @@ def _run_numpy(n: int, substeps: int, duration: float) -> tuple[float, float, fl
             x[low, 2] = 0.0
             v[low, 2] = np.maximum(v[low, 2], 0.0)
         if not np.all(np.isfinite(x)):
-            return time.perf_counter() - start, np.inf, np.inf
+            return time.process_time() - start, np.inf, np.inf
         worst = max(worst, strain(cloth, x[None]))
-    return (time.perf_counter() - start) / duration, worst, depth
+    return (time.process_time() - start) / duration, worst, depth
 
 
 # --- PyBullet btSoftBody ----------------------------------------------------------------------
@@ -142,10 +146,10 @@ def run_pybullet(n: int, substeps: int, duration: float) -> tuple[float, float, 
         worst, depth = 0.0, 0.0
         elapsed = 0.0
         for _ in range(frames):
-            start = time.perf_counter()
+            start = time.process_time()
             for _ in range(substeps):
                 p.stepSimulation(physicsClientId=client)
-            elapsed += time.perf_counter() - start
+            elapsed += time.process_time() - start
             _, verts = p.getMeshData(body, -1, flags=p.MESH_DATA_SIMULATION_MESH, physicsClientId=client)
             x = np.asarray(verts)
             if x.shape != cloth.positions.shape or not np.all(np.isfinite(x)):
@@ -170,16 +174,17 @@ def fewest_substeps(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sizes", type=int, nargs="+", default=[16, 32, 64])
-    parser.add_argument("--quick", action="store_true", help="1 s of simulated time for the peers at 64²")
     args = parser.parse_args()
     steps = [1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 48, 64]
-    explicit = [10, 15, 20, 30, 40, 60, 80, 120, 160, 240, 320]
+    explicit = [10, 15, 20, 30, 40, 60, 80, 120, 160, 240, 320, 480, 640, 960, 1280, 1920, 2560]
     rows = []
     for n in args.sizes:
         ours = fewest_substeps(run_ours, n, steps, DURATION)
-        peer_duration = 1.0 if n >= 64 else DURATION
+        # The explicit peer needs hundreds of substeps beyond 16^2: it is timed over a shorter
+        # run there (marked in the table), as is PyBullet, which is not run at 64^2 at all.
+        peer_duration = {16: DURATION, 32: 1.0}.get(n, 0.1)
         numpy_peer = fewest_substeps(run_numpy, n, explicit, peer_duration)
-        bullet = fewest_substeps(run_pybullet, n, steps + [96, 128], peer_duration) if n <= 32 else None
+        bullet = fewest_substeps(run_pybullet, n, steps + [96, 128], min(peer_duration, DURATION)) if n <= 32 else None
         rows.append((n, ours, numpy_peer, bullet, peer_duration))
     print(f"{'size':>6} | {'clothfold xpbd':>28} | {'numpy symplectic Euler':>34} | {'pybullet btSoftBody':>34}")
     head = "s/s  substeps strain  ratio"
@@ -194,9 +199,9 @@ def main() -> None:
 
     for n, ours, numpy_peer, bullet, peer_duration in rows:
         base = ours[1] if ours else None
-        note = f" ({peer_duration:.0f}s)" if peer_duration < DURATION else ""
+        note = f" ({peer_duration:g}s)" if peer_duration < DURATION else ""
         mine = f"{ours[1]:8.4f} {ours[0]:5d} {ours[2]:7.3f}" if ours else "not stable"
-        print(f"{n:>4}^2 | {mine:>28} | {cell(numpy_peer, base, note):>34} | {cell(bullet, base):>34}")
+        print(f"{n:>4}^2 | {mine:>28} | {cell(numpy_peer, base, note):>34} | {cell(bullet, base, note):>34}")
     print(
         "floors (issue 3): <= 0.01 s/s at 16^2, <= 0.09 at 32^2, <= 0.5 at 64^2; "
         "MuJoCo and Warp/Newton: not installed, not run; pybullet at 64^2 not run (issue: 20.2 s/s)"

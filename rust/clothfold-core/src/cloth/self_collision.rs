@@ -62,7 +62,7 @@ impl SelfCollision {
     /// Rebuilds the candidate pairs for positions `x` and velocities `v` over the coming
     /// `dt`: each particle's and triangle's box covers its straight-line motion over `dt`, grown
     /// by half that motion (for acceleration), `slack` and the thickness; boxes are hashed into
-    /// cells the size of the mean edge.
+    /// cells twice the mean edge (measured fastest on the benchmark scene).
     pub fn find_pairs(
         &mut self,
         x: &[Vector3<f64>],
@@ -87,7 +87,7 @@ impl SelfCollision {
                 + (x[t[1]] - x[t[2]]).norm()
                 + (x[t[2]] - x[t[0]]).norm();
         }
-        self.cell = (total / (3.0 * triangles.len().max(1) as f64))
+        self.cell = (2.0 * total / (3.0 * triangles.len().max(1) as f64))
             .max(2.0 * self.thickness)
             .max(1e-6);
         let inv = 1.0 / self.cell;

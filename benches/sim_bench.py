@@ -89,9 +89,10 @@ def _run_numpy(n: int, substeps: int, duration: float) -> tuple[float, float, fl
             length = np.linalg.norm(d, axis=1)
             u = d / length[:, None]
             f = (k * (length - rest) + c * ((v[j] - v[i]) * u).sum(1))[:, None] * u
-            force = np.zeros_like(x)
-            np.add.at(force, i, f)
-            np.subtract.at(force, j, f)
+            nodes = len(x)
+            force = np.column_stack(
+                [np.bincount(i, f[:, a], minlength=nodes) - np.bincount(j, f[:, a], minlength=nodes) for a in range(3)]
+            )
             v += h * (g + force / m) * free
             x += h * v
             low = x[:, 2] < 0.0

@@ -146,21 +146,46 @@ fn brute_force_avx2(queries: &Soa, targets: &Soa, best: &mut [f64], dist2: &mut 
     brute_force_kernel(queries, targets, best, dist2);
 }
 
-/// Target-major loop, so that the inner loop over queries vectorises.
+/// Queries in blocks of four (one AVX2 register of each coordinate), each block's running best
+/// kept in registers over all targets.
 #[inline(always)]
 fn brute_force_kernel(queries: &Soa, targets: &Soa, best: &mut [f64], dist2: &mut [f64]) {
+    const LANES: usize = 4;
     let n = best.len();
-    let (qx, qy, qz) = (&queries.x[..n], &queries.y[..n], &queries.z[..n]);
-    let dist2 = &mut dist2[..n];
-    for (j, ((&tx, &ty), &tz)) in targets.x.iter().zip(&targets.y).zip(&targets.z).enumerate() {
-        let jf = j as f64;
-        for i in 0..n {
-            let (dx, dy, dz) = (qx[i] - tx, qy[i] - ty, qz[i] - tz);
-            let d = dx * dx + dy * dy + dz * dz;
-            let closer = d < dist2[i];
-            dist2[i] = if closer { d } else { dist2[i] };
-            best[i] = if closer { jf } else { best[i] };
+    let (tx, ty, tz) = (
+        &targets.x[..],
+        &targets.y[..targets.x.len()],
+        &targets.z[..targets.x.len()],
+    );
+    let mut start = 0;
+    while start < n {
+        let m = LANES.min(n - start);
+        let mut qx = [0.0; LANES];
+        let mut qy = [0.0; LANES];
+        let mut qz = [0.0; LANES];
+        for l in 0..m {
+            (qx[l], qy[l], qz[l]) = (
+                queries.x[start + l],
+                queries.y[start + l],
+                queries.z[start + l],
+            );
         }
+        let mut bd = [f64::INFINITY; LANES];
+        let mut bj = [0.0; LANES];
+        for j in 0..tx.len() {
+            let jf = j as f64;
+            for l in 0..LANES {
+                let (dx, dy, dz) = (qx[l] - tx[j], qy[l] - ty[j], qz[l] - tz[j]);
+                let d = dx * dx + dy * dy + dz * dz;
+                let closer = d < bd[l];
+                bd[l] = if closer { d } else { bd[l] };
+                bj[l] = if closer { jf } else { bj[l] };
+            }
+        }
+        for l in 0..m {
+            (dist2[start + l], best[start + l]) = (bd[l], bj[l]);
+        }
+        start += m;
     }
 }
 

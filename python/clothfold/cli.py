@@ -1,6 +1,7 @@
 """The ``clothfold`` command line.
 
-``clothfold demo`` runs the project's main job on its embedded defaults (``make demo``).
+``clothfold demo`` runs the project's main job on its embedded defaults (``make demo``);
+``clothfold pilco {cartpole,pendulum}`` learns a benchmark swing-up with PILCO.
 Each capability adds its own subcommand here.
 """
 
@@ -32,6 +33,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="run the main job on its embedded defaults")
     demo.set_defaults(func=_demo)
+    from clothfold.learn import pilco_cli
+
+    pilco_cli.add_parser(sub)
     return parser
 
 

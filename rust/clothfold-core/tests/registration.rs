@@ -97,7 +97,12 @@ fn icp_from_small_perturbations_is_exact() {
     let towel = folded_towel(0.35, 1.2);
     for k in 0..50 {
         let f = k as f64 / 50.0;
-        let truth = rigid(0.04 * f, -0.03 * f, 0.05 - 0.1 * f, [0.01 * f, -0.01, 0.005]);
+        let truth = rigid(
+            0.04 * f,
+            -0.03 * f,
+            0.05 - 0.1 * f,
+            [0.01 * f, -0.01, 0.005],
+        );
         let dst: Vec<_> = towel.iter().map(|p| truth.apply(p)).collect();
         let opts = IcpOptions {
             restarts: Restarts::Count(1),

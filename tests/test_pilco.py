@@ -1,0 +1,110 @@
+"""The PILCO loop: argument checks, determinism, and a user-defined system."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
+from clothfold.learn.gp import GPConfig, fit_gp
+from clothfold.learn.pilco import (
+    Layout,
+    PilcoConfig,
+    System,
+    augment,
+    immediate_cost,
+    optimise_policy,
+    rollout,
+    run_pilco,
+    transitions,
+)
+from clothfold.learn.policies import RbfPolicy
+from clothfold.learn.systems import cartpole, pendulum
+
+TINY = PilcoConfig(horizon=1.0, n_basis=3, max_episodes=1, policy_iterations=3, gp=GPConfig(max_iterations=20))
+
+
+def test_benchmark_systems_implement_the_protocol() -> None:
+    assert isinstance(pendulum(), System) and isinstance(cartpole(), System)
+    assert Layout.of(cartpole()).input_dims == (0, 1, 2, 4, 5)
+
+
+def test_immediate_cost_is_the_tip_distance_cost() -> None:
+    system = cartpole()
+    up = np.array([[0.0, 0.0, 0.0, np.pi]])
+    assert immediate_cost(system, up)[0] == pytest.approx(0.0, abs=1e-15)
+    # Hanging down, the tip is 2 l below the upright tip.
+    down = np.zeros((1, 4))
+    assert immediate_cost(system, down)[0] == pytest.approx(1 - np.exp(-0.5 * (1.2 / 0.25) ** 2))
+    np.testing.assert_allclose(augment(up, (3,))[0, 4:], [0.0, -1.0], atol=1e-15)
+
+
+def test_transitions_are_state_differences(rng: np.random.Generator) -> None:
+    system = pendulum()
+    states, observed, controls = rollout(system, 5, rng)
+    assert states.shape == (6, 2) and controls.shape == (5, 1)
+    assert np.all(np.abs(controls) <= system.control_limit)
+    x, y = transitions(Layout.of(system), observed, controls)
+    np.testing.assert_allclose(y, np.diff(observed, axis=0))
+    np.testing.assert_allclose(x[:, 1], np.sin(observed[:-1, 1]))
+    np.testing.assert_allclose(x[:, 3], controls[:, 0])
+
+
+def test_same_seed_same_policy_bit_for_bit() -> None:
+    a = run_pilco(pendulum(), TINY, seed=3)
+    b = run_pilco(pendulum(), TINY, seed=3)
+    c = run_pilco(pendulum(), TINY, seed=4)
+    for key in a.params:
+        np.testing.assert_array_equal(np.asarray(a.params[key]), np.asarray(b.params[key]))
+    assert a.costs == b.costs
+    assert a.costs != c.costs
+    assert len(a.episodes) == 2 and a.episodes[0].random and not a.episodes[1].random
+    assert np.isfinite(a.episodes[1].predicted_cost)
+
+
+def test_bad_input_names_the_argument(rng: np.random.Generator) -> None:
+    with pytest.raises(InvalidArgumentError) as err:
+        run_pilco(pendulum(), dataclasses.replace(TINY, horizon=0.0))
+    assert err.value.argument == "horizon"
+    with pytest.raises(InvalidArgumentError) as err:
+        run_pilco(pendulum(), dataclasses.replace(TINY, horizon=0.01))
+    assert err.value.argument == "horizon"
+    with pytest.raises(InvalidArgumentError) as err:
+        run_pilco(pendulum(), dataclasses.replace(TINY, policy="mlp"))  # type: ignore[arg-type]
+    assert err.value.argument == "policy"
+    with pytest.raises(ShapeError) as err:
+        run_pilco(dataclasses.replace(pendulum(), initial_mean=np.zeros(3)), TINY)
+    assert err.value.argument == "initial_cov"
+    with pytest.raises(ShapeError) as err:
+        run_pilco(dataclasses.replace(pendulum(), target=np.zeros(3)), TINY)
+    assert err.value.argument == "target"
+    with pytest.raises(InvalidArgumentError) as err:
+        run_pilco(object(), TINY)  # type: ignore[arg-type]
+    assert err.value.argument == "system"
+    with pytest.raises(InvalidArgumentError) as err:
+        rollout(pendulum(), 0, rng)
+    assert err.value.argument == "n_steps"
+
+    system = pendulum()
+    _, observed, controls = rollout(system, 10, rng)
+    observed[4, 0] = np.nan
+    x, y = transitions(Layout.of(system), observed, controls)
+    with pytest.raises(NonFiniteError) as err:
+        fit_gp(x, y)
+    assert err.value.argument == "x"
+    with pytest.raises(InvalidArgumentError) as err:
+        fit_gp(x[:2], y[:2])
+    assert err.value.argument == "x"
+
+    _, observed, controls = rollout(system, 10, rng)
+    model = fit_gp(*transitions(Layout.of(system), observed, controls), GPConfig(max_iterations=5))
+    policy = RbfPolicy(n_basis=2)
+    params = policy.init(np.zeros(3), np.eye(3), 1, rng)
+    with pytest.raises(ShapeError) as err:
+        optimise_policy(cartpole(), model, policy, params, 5, 2)
+    assert err.value.argument == "model"
+    with pytest.raises(InvalidArgumentError) as err:
+        optimise_policy(system, model, policy, params, 0, 2)
+    assert err.value.argument == "n_steps"

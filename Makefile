@@ -61,6 +61,7 @@ $(BENCH_STAMP): $(DEPS_STAMP)
 bench: build $(BENCH_STAMP)
 	cargo bench --locked -p clothfold-core
 	$(PY) benches/registration_bench.py
+	$(PY) benches/pilco_bench.py
 
 clean:
 	rm -rf $(VENV) target

@@ -56,7 +56,7 @@ def test_cli_pilco_writes_the_summary(tmp_path: Path) -> None:
     )
     assert out.stdout.strip().splitlines()[-1].startswith("pendulum seed 2 episodes ")
     summary = json.loads((run / "summary.json").read_text())
-    assert summary["seed"] == 2 and len(summary["cost"]) == 2
+    assert summary["seed"] == 2 and len(summary["cost"]) == 2 and summary["complete"]
     assert set(summary) >= {"seed", "episodes", "cost", "success"}
     assert summary["success"] == (summary["episodes"] is not None)
     assert (run / "cost.png").stat().st_size > 1000

@@ -441,8 +441,15 @@ def _success(system: System, config: PilcoConfig, states: NDArray[np.float64]) -
 
 
 @single_threaded_blas
-def run_pilco(system: System, config: PilcoConfig | None = None, seed: int = 0, log: Any = None) -> PilcoResult:
-    """Runs PILCO on ``system``; ``log`` (e.g. ``print``) receives one line per episode."""
+def run_pilco(
+    system: System,
+    config: PilcoConfig | None = None,
+    seed: int = 0,
+    log: Any = None,
+    on_episode: Any = None,
+) -> PilcoResult:
+    """Runs PILCO on ``system``; ``log`` (e.g. ``print``) receives one line per episode and
+    ``on_episode`` (if given) each :class:`EpisodeRecord` as soon as it is recorded."""
     cfg = config or PilcoConfig()
     cfg.validate()
     layout = _check_system(system)
@@ -470,6 +477,8 @@ def run_pilco(system: System, config: PilcoConfig | None = None, seed: int = 0, 
             success=_success(system, cfg, states),
         )
         records.append(rec)
+        if on_episode is not None:
+            on_episode(rec)
         if log is not None:
             log(
                 f"episode {rec.index} {'random' if random else 'policy'} cost {rec.cost:.3f} "

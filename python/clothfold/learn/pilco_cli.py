@@ -2,6 +2,7 @@
 
 ``RUN/summary.json`` holds the seed, the episodes to success (``null`` if none), the cost and
 predicted cost of every episode, the time of each GP fit and policy optimisation, and ``success``;
+it is rewritten after every episode (``complete`` is false until the run ends);
 ``RUN/cost.png`` plots the cost per episode.
 """
 
@@ -48,33 +49,42 @@ def run(args: argparse.Namespace) -> int:
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    result = run_pilco(system, config, seed=args.seed, log=None if args.quiet else print)
-    wall = time.perf_counter() - start
-    learnt = [e for e in result.episodes if not e.random]
-    summary = {
-        "system": args.system,
-        "seed": args.seed,
-        "episodes": result.episodes_to_success,
-        "success": result.episodes_to_success is not None,
-        "interaction_seconds": None
-        if result.episodes_to_success is None
-        else result.episodes_to_success * config.horizon,
-        "cost": result.costs,
-        "predicted_cost": [None if e.random else e.predicted_cost for e in result.episodes],
-        "episode_success": [e.success for e in result.episodes],
-        "gp_seconds": [e.gp_seconds for e in learnt],
-        "optimisation_seconds": [e.optimisation_seconds for e in learnt],
-        "wall_seconds": wall,
-        "config": {
-            "horizon": config.horizon,
-            "dt": system.dt,
-            "n_basis": config.n_basis,
-            "policy_iterations": config.policy_iterations,
-            "max_episodes": config.max_episodes,
-            "control_limit": float(np.asarray(system.control_limit)[0]),
-            "cost_width": system.cost_width,
-        },
-    }
+    episodes: list = []
+
+    def summarise(complete: bool) -> dict:
+        first = next((k + 1 for k, e in enumerate(episodes) if e.success), None)
+        learnt = [e for e in episodes if not e.random]
+        return {
+            "system": args.system,
+            "seed": args.seed,
+            "complete": complete,
+            "episodes": first,
+            "success": first is not None,
+            "interaction_seconds": None if first is None else first * config.horizon,
+            "cost": [e.cost for e in episodes],
+            "predicted_cost": [None if e.random else e.predicted_cost for e in episodes],
+            "episode_success": [e.success for e in episodes],
+            "gp_seconds": [e.gp_seconds for e in learnt],
+            "optimisation_seconds": [e.optimisation_seconds for e in learnt],
+            "wall_seconds": time.perf_counter() - start,
+            "config": {
+                "horizon": config.horizon,
+                "dt": system.dt,
+                "n_basis": config.n_basis,
+                "policy_iterations": config.policy_iterations,
+                "max_episodes": config.max_episodes,
+                "control_limit": float(np.asarray(system.control_limit)[0]),
+                "cost_width": system.cost_width,
+            },
+        }
+
+    def on_episode(record: object) -> None:
+        # Written after every episode, so a run that is cut short still leaves its record.
+        episodes.append(record)
+        (out / "summary.json").write_text(json.dumps(summarise(False), indent=2) + "\n")
+
+    result = run_pilco(system, config, seed=args.seed, log=None if args.quiet else print, on_episode=on_episode)
+    summary = summarise(True)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     fig, ax = plt.subplots(figsize=(5, 3.2))
     ax.plot(range(len(result.costs)), result.costs, "o-", label="observed")

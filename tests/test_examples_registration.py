@@ -23,8 +23,14 @@ def test_align_towel() -> None:
     assert 0.95 < reward <= 1.0
 
 
-def test_cli_demo_runs_the_main_job() -> None:
+def test_cli_demo_runs_the_main_job(tmp_path: Path) -> None:
     out = subprocess.run(
-        [sys.executable, "-m", "clothfold", "demo"], capture_output=True, text=True, check=True, timeout=600, cwd=ROOT
+        [sys.executable, "-m", "clothfold", "demo", "--n", "12", "--out", str(tmp_path), "-q"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=900,
     )
-    assert out.stdout.strip()
+    assert out.stdout.strip().splitlines()[-1].startswith("main job: 12 demonstrations")
+    assert (tmp_path / "run" / "summary.json").exists()
+    assert (tmp_path / "fig6_rewards.png").exists()

@@ -1,6 +1,7 @@
 """The ``clothfold`` command line.
 
-``clothfold demo`` runs the project's main job on its embedded defaults (``make demo``).
+``clothfold demo`` runs the project's main job on its embedded defaults (``make demo``);
+``clothfold pilco {cartpole,pendulum}`` learns a benchmark swing-up with PILCO.
 Each capability adds its own subcommand here.
 """
 
@@ -145,6 +146,9 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--out", type=Path, required=True, help="PNG (a .json beside it)")
     tr.add_argument("--seed", type=int, default=0)
     tr.set_defaults(func=_towel_regressors)
+    from clothfold.learn import pilco_cli
+
+    pilco_cli.add_parser(sub)
     return parser
 
 

@@ -277,6 +277,28 @@ def section_large(sizes: list[int]) -> None:
                 cells.append(f"{t * 1e3:15.1f} {it:>5} {1000 * np.sqrt(np.mean(d**2)):10.4f}")
             print(f"{name:30} " + " ".join(cells))
 
+    if small_gicp is None:
+        return
+    print("\n## Large clouds at equal accuracy: clothfold's fewest iterations to small_gicp's default RMSE")
+    header = ("size", "small_gicp (ms)", "rmse (mm)", "clothfold (ms)", "iters", "rmse (mm)")
+    print(" ".join(f"{h:>{w}}" for h, w in zip(header, (8, 16, 10, 15, 6, 10), strict=True)))
+    for n in sizes:
+        src, dst = clouds[n]
+        m, _ = sg_run(src, dst, False)
+        d, _ = cKDTree(dst).query(apply(m, src))
+        goal = float(np.sqrt(np.mean(d**2)))
+        t_sg = median_time(lambda src=src, dst=dst: sg_run(src, dst, False), min_time=1.0, min_runs=3)
+        for k in range(1, 51):
+            r = icp(src, dst, restarts=1, tolerance=0.0, max_iterations=k)
+            if r.rmse <= goal + 1e-9:
+                break
+        t_ours = median_time(
+            lambda src=src, dst=dst, k=k: icp(src, dst, restarts=1, tolerance=0.0, max_iterations=k),
+            min_time=1.0,
+            min_runs=3,
+        )
+        print(f"{n:8d} {t_sg * 1e3:16.1f} {goal * 1e3:10.4f} {t_ours * 1e3:15.1f} {k:6d} {r.rmse * 1e3:10.4f}")
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

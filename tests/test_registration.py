@@ -199,14 +199,17 @@ finite = st.floats(-1.0, 1.0, allow_nan=False)
 def test_reward_properties(seed: int, bend: float, angle: float) -> None:
     rng = np.random.default_rng(seed)
     towel = towel_ring(bend=bend) + rng.normal(0, 0.002, (28, 3))
-    other = towel_ring(bend=0.2 - bend)
+    other = folded_towel(fold=0.3, angle=0.5 + 5 * bend)
     frames = np.stack([towel, other])
     assert reward(frames, towel) == pytest.approx(1.0)
+    # A current frame close to, but not in, the training set: the reward is below 1 and the
+    # same whichever rigid motion moves either side.
+    current = other + rng.normal(0, 0.002, (28, 3))
     motion = random_rigid(rng, max_angle=angle)
-    r0 = reward(frames, other)
-    moved_current = reward(frames, apply(motion, other))
-    moved_training = reward(apply(motion, frames.reshape(-1, 3)).reshape(frames.shape), other)
-    assert 0.0 < r0 <= 1.0
+    r0 = reward(frames, current)
+    moved_current = reward(frames, apply(motion, current))
+    moved_training = reward(apply(motion, frames.reshape(-1, 3)).reshape(frames.shape), current)
+    assert 0.0 < r0 < 1.0
     assert moved_current == pytest.approx(r0, abs=1e-6)
     assert moved_training == pytest.approx(r0, abs=1e-6)
 

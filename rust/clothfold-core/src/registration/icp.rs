@@ -130,6 +130,16 @@ pub fn icp(
     let index = NearestNeighbours::new(target);
     let frames = needs_frames(options.restarts)
         .then(|| (PrincipalFrame::of(source), PrincipalFrame::of(target)));
+    // Large clouds are queried in spatial (Morton) order: neighbouring queries then walk the same
+    // branches of the tree, which keeps it in cache. The errors and the fit are sums over all
+    // points, so the order changes nothing but rounding.
+    let ordered;
+    let source = if matches!(index, NearestNeighbours::Tree(_)) {
+        ordered = morton_ordered(source);
+        &ordered[..]
+    } else {
+        source
+    };
     Ok(icp_indexed(
         source,
         target,
@@ -167,6 +177,37 @@ pub(crate) fn icp_indexed(
     }
     work.starts = starts;
     best.expect("at least one start")
+}
+
+/// The points sorted along a Morton (Z-order) curve over their bounding box.
+fn morton_ordered(points: &[Point3<f64>]) -> Vec<Point3<f64>> {
+    let mut lo = points[0];
+    let mut hi = points[0];
+    for p in points {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    let span = (hi - lo).map(|s| if s > 0.0 { s } else { 1.0 });
+    let spread = |v: u64| {
+        // Interleave 21 bits with two zero bits between each.
+        let mut x = v & 0x1f_ffff;
+        x = (x | (x << 32)) & 0x1f_0000_0000_ffff;
+        x = (x | (x << 16)) & 0x1f_0000_ff00_00ff;
+        x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+        x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+        (x | (x << 2)) & 0x1249_2492_4924_9249
+    };
+    let scale = ((1u64 << 21) - 1) as f64;
+    let mut keyed: Vec<(u64, Point3<f64>)> = points
+        .iter()
+        .map(|p| {
+            let q = (p - lo).component_div(&span) * scale;
+            let code = spread(q.x as u64) | (spread(q.y as u64) << 1) | (spread(q.z as u64) << 2);
+            (code, *p)
+        })
+        .collect();
+    keyed.sort_by_key(|&(code, _)| code);
+    keyed.into_iter().map(|(_, p)| p).collect()
 }
 
 fn kept_count(n: usize, trim: f64) -> usize {

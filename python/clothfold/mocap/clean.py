@@ -311,7 +311,7 @@ def clean(
     ``"edge"`` (the paper's per-frame reconstruction) any frame whose edge keeps at least
     ``min_edge_points`` markers, up to ``max_extrapolation`` positions beyond its outermost
     present marker (``None``: no limit). ``methods=("edge", "spline", "pca")`` is the paper's order;
-    ``docs/readme/mocap.md`` compares the orders on simulated captures.
+    The README (motion capture section) compares the orders on simulated captures.
 
     Example:
         >>> import numpy as np

@@ -21,7 +21,7 @@ Integrator = Literal["xpbd", "symplectic_euler"]
 Record = Literal["markers", "positions", "velocities"]
 
 #: Substeps per output frame when none are given: XPBD at 120 Hz needs few (chosen by the
-#: benchmark's strain criterion, see docs/readme/sim.md); the explicit reference needs many.
+#: benchmark's strain criterion, see the README, cloth simulator section); the explicit reference needs many.
 DEFAULT_SUBSTEPS: dict[str, int] = {"xpbd": 8, "symplectic_euler": 200}
 
 

@@ -14,8 +14,13 @@ from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeErro
 from clothfold.mocap import C3DError, Recording, from_npz, read_c3d, to_npz, write_c3d
 from clothfold.trajectory import Dataset
 
-DATA = Path("/work/shared/data")
+# The real captures sit in shared/ beside the repository (as on every machine and in CI).
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 REAL = sorted(DATA.glob("*.c3d")) if DATA.is_dir() else []
+
+
+def test_the_real_captures_are_there() -> None:
+    assert len(REAL) >= 2, f"expected the real C3D captures in {DATA}"
 
 
 def _recording(rng: np.random.Generator, t: int = 30, p: int = 5) -> Recording:

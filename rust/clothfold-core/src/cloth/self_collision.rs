@@ -91,13 +91,7 @@ impl SelfCollision {
             .max(2.0 * self.thickness)
             .max(1e-6);
         let inv = 1.0 / self.cell;
-        let cell_of = |p: &Vector3<f64>| {
-            [
-                (p.x * inv).floor() as i64,
-                (p.y * inv).floor() as i64,
-                (p.z * inv).floor() as i64,
-            ]
-        };
+        let cell_of = |p: &Vector3<f64>| [cell(p.x * inv), cell(p.y * inv), cell(p.z * inv)];
         let mut tri_lo = Vec::with_capacity(triangles.len());
         let mut tri_hi = Vec::with_capacity(triangles.len());
         let mut cells: Vec<u64> = Vec::with_capacity(triangles.len() * 8);
@@ -242,8 +236,39 @@ pub fn barycentric(
     Some([1.0 - v - w, v, w])
 }
 
+/// `floor(v)` as an integer without a libm call (the baseline x86-64 target has no rounding
+/// instruction); exact for every finite `v` of magnitude below 2⁶³.
+#[inline]
+fn cell(v: f64) -> i64 {
+    let i = v as i64;
+    if (i as f64) > v {
+        i - 1
+    } else {
+        i
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn cell_is_floor() {
+        for v in [
+            -2.5,
+            -2.0,
+            -1e-300,
+            -0.0,
+            0.0,
+            0.3,
+            1.0,
+            7.999,
+            -7.999,
+            1e12 + 0.5,
+            -1e12 - 0.5,
+        ] {
+            assert_eq!(cell(v), v.floor() as i64, "{v}");
+        }
+    }
+
     use super::*;
 
     #[test]

@@ -17,11 +17,9 @@ from sklearn.svm import SVR, NuSVR
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.learn import RBFRegressor, fit_pca
 from clothfold.learn._checks import matrix
+from clothfold.learn.power import ACTION_CHANNELS
 
 __all__ = ["MODELS", "RegressorScore", "compare_regressors", "gripper_point_error"]
-
-#: Channels of one action frame: t, left xyz, right xyz.
-_CHANNELS = 7
 
 
 def gripper_point_error(predicted: ArrayLike, actual: ArrayLike) -> float:
@@ -29,10 +27,10 @@ def gripper_point_error(predicted: ArrayLike, actual: ArrayLike) -> float:
     in the paper's layout (frames of ``[t, xl, yl, zl, xr, yr, zr]``), over frames and grippers."""
     p = matrix("predicted", predicted)
     a = matrix("actual", actual, cols=p.shape[1])
-    if p.shape != a.shape or p.shape[1] % _CHANNELS:
+    if p.shape != a.shape or p.shape[1] % ACTION_CHANNELS:
         raise InvalidArgumentError(f"actual: shapes {p.shape} and {a.shape} are not matching actions", "actual")
-    frames = p.shape[1] // _CHANNELS
-    d = (p - a).reshape(p.shape[0], frames, _CHANNELS)[:, :, 1:].reshape(p.shape[0], frames, 2, 3)
+    frames = p.shape[1] // ACTION_CHANNELS
+    d = (p - a).reshape(p.shape[0], frames, ACTION_CHANNELS)[:, :, 1:].reshape(p.shape[0], frames, 2, 3)
     return float(np.linalg.norm(d, axis=3).mean())
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold.exceptions import ClothfoldError, InvalidArgumentError
+from clothfold.learn.power import ACTION_CHANNELS
 from clothfold.mocap import clean
 from clothfold.mocap.capture import CaptureConfig, capture
 from clothfold.registration import reward
@@ -26,9 +27,6 @@ from clothfold.tasks.towel.demonstrator import TOWEL_CAPTURE, TowelTask
 from clothfold.trajectory import FIXED_FRAMES, resample_at, to_fixed
 
 __all__ = ["ACTION_CHANNELS", "Rollout", "RolloutConfig", "action_hands", "execute"]
-
-#: Channels of one action frame: t, left xyz, right xyz.
-ACTION_CHANNELS = 7
 
 
 @dataclass(frozen=True)

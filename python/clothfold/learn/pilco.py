@@ -31,7 +31,15 @@ from numpy.typing import ArrayLike, NDArray
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 from clothfold.learn._jax import jax, jnp, single_threaded_blas
 from clothfold.learn.gp import GPArrays, GPConfig, GPModel, fit_gp
-from clothfold.learn.moments import extend_joint, gp_moments, saturating_cost_moments, sin_moments, trig_moments
+from clothfold.learn.moments import (
+    extend_joint,
+    gp_moments_with_weights,
+    gp_pair_weights,
+    saturating_cost_moments,
+    select,
+    sin_moments,
+    trig_moments,
+)
 from clothfold.learn.policies import LinearPolicy, RbfPolicy
 
 __all__ = [
@@ -171,7 +179,7 @@ def _augment_moments(layout: Layout, m: Any, s: Any) -> tuple[Any, Any]:
     if not layout.angle_dims:
         return m, s
     mt, vt, ct = trig_moments(m, s, layout.angle_dims)
-    return extend_joint(m, s, jnp.arange(layout.state_dim), mt, vt, ct)
+    return extend_joint(m, s, np.arange(layout.state_dim), mt, vt, ct)
 
 
 def propagate(
@@ -185,19 +193,48 @@ def propagate(
 ) -> tuple[Any, Any]:
     """One step of the state distribution ``N(m, s) → N(m', s')`` through the policy, its
     saturation and the GP dynamics model, by exact moment matching."""
+    weights = gp_pair_weights(dynamics.beta, dynamics.inv_gram)
+    return _propagate(policy, _prepare(policy, params), dynamics, weights, layout, control_limit, m, s)
+
+
+def _propagate(
+    policy: Any,
+    params: dict[str, Any],
+    dynamics: GPArrays,
+    weights: Any,
+    layout: Layout,
+    control_limit: Any,
+    m: Any,
+    s: Any,
+) -> tuple[Any, Any]:
     d, f = layout.state_dim, layout.control_dim
     ma, sa = _augment_moments(layout, m, s)
-    inp = jnp.asarray(layout.input_dims)
-    mu, vu, cu = policy.moments(params, ma[inp], sa[inp][:, inp])
+    inp = np.asarray(layout.input_dims)
+    mu, vu, cu = policy.moments(params, select(ma, inp), select(select(sa, inp, 0), inp, 1))
     ma, sa = extend_joint(ma, sa, inp, mu, vu, cu)
-    raw = jnp.arange(layout.augmented_dim, layout.augmented_dim + f)
-    ms, vs, cs = sin_moments(ma[raw], sa[raw][:, raw], control_limit)
+    raw = np.arange(layout.augmented_dim, layout.augmented_dim + f)
+    ms, vs, cs = sin_moments(select(ma, raw), select(select(sa, raw, 0), raw, 1), control_limit)
     ma, sa = extend_joint(ma, sa, raw, ms, vs, cs)
-    gin = jnp.concatenate([inp, jnp.arange(layout.augmented_dim + f, layout.augmented_dim + 2 * f)])
-    md, vd, cd = gp_moments(*dynamics, ma[gin], sa[gin][:, gin])
-    cross = sa[:d][:, gin] @ cd
+    gin = np.concatenate([inp, np.arange(layout.augmented_dim + f, layout.augmented_dim + 2 * f)])
+    md, vd, cd = gp_moments_with_weights(
+        dynamics.inputs,
+        dynamics.beta,
+        weights,
+        dynamics.log_lengthscales,
+        dynamics.log_signal_std,
+        select(ma, gin),
+        select(select(sa, gin, 0), gin, 1),
+    )
+    cross = select(sa[:d], gin, 1) @ cd
     s_next = s + vd + cross + cross.T
     return m + md, 0.5 * (s_next + s_next.T)
+
+
+def _prepare(policy: Any, params: dict[str, Any]) -> dict[str, Any]:
+    # What a policy can compute once per parameter set rather than once per step (a user's
+    # policy without ``prepare`` is evaluated as it is).
+    prepare = getattr(policy, "prepare", None)
+    return params if prepare is None else prepare(params)
 
 
 def long_term_cost(
@@ -216,9 +253,12 @@ def long_term_cost(
     ``(J, per-step expected costs)``. ``cost_target`` and ``cost_weight = CᵀC / width²`` live in
     the augmented state."""
 
+    prepared = _prepare(policy, params)
+    weights = gp_pair_weights(dynamics.beta, dynamics.inv_gram)
+
     @jax.checkpoint
     def body(carry: tuple[Any, Any], _: Any) -> tuple[tuple[Any, Any], Any]:
-        m, s = propagate(policy, params, dynamics, layout, control_limit, *carry)
+        m, s = _propagate(policy, prepared, dynamics, weights, layout, control_limit, *carry)
         ma, sa = _augment_moments(layout, m, s)
         return (m, s), saturating_cost_moments(ma, sa, cost_target, cost_weight)
 

@@ -62,15 +62,22 @@ class RbfPolicy:
         }
 
     def _beta(self, params: dict[str, Any]) -> Any:
+        if "beta" in params:
+            return params["beta"]
         c = params["centres"]
         n = c.shape[0]
-        cols = []
-        for f in range(params["targets"].shape[1]):
-            z = c / jnp.exp(params["log_lengthscales"][f])
-            sq = ((z[:, None, :] - z[None, :, :]) ** 2).sum(-1)
-            k = jnp.exp(-0.5 * sq) + self.noise_std**2 * jnp.eye(n)
-            cols.append(jax.scipy.linalg.cho_solve((jnp.linalg.cholesky(k), True), params["targets"][:, f]))
-        return jnp.stack(cols, axis=1)
+        z = c[None] / jnp.exp(params["log_lengthscales"])[:, None, :]
+        sq = ((z[:, :, None, :] - z[:, None, :, :]) ** 2).sum(-1)
+        k = jnp.exp(-0.5 * sq) + self.noise_std**2 * jnp.eye(n)
+        chol = jnp.linalg.cholesky(k)
+        cols = jax.vmap(lambda c, y: jax.scipy.linalg.cho_solve((c, True), y))(chol, params["targets"].T)
+        return cols.T
+
+    def prepare(self, params: dict[str, Any]) -> dict[str, Any]:
+        """``params`` with the basis weights ``beta (n_basis, F)`` added, so that evaluating the
+        policy many times (every step of a horizon) solves for them once; a function of the
+        parameters like any other, so gradients pass through it."""
+        return {**params, "beta": self._beta(params)}
 
     def moments(self, params: dict[str, Any], m: Any, s: Any) -> tuple[Any, Any, Any]:
         """Exact moments ``(M, V, C)`` of the unsaturated output at ``x ~ N(m, s)``."""
@@ -113,6 +120,10 @@ class LinearPolicy:
             "weights": jnp.asarray(self.initial_std * rng.standard_normal((control_dim, d))),
             "offset": jnp.zeros(control_dim),
         }
+
+    def prepare(self, params: dict[str, Any]) -> dict[str, Any]:
+        """``params`` unchanged (nothing to precompute)."""
+        return params
 
     def moments(self, params: dict[str, Any], m: Any, s: Any) -> tuple[Any, Any, Any]:
         """Exact moments ``(M, V, C)`` of ``A x + b`` at ``x ~ N(m, s)``."""

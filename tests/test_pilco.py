@@ -6,20 +6,26 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
+from clothfold.learn._jax import jnp
 from clothfold.learn.gp import GPConfig, fit_gp
+from clothfold.learn.moments import select
 from clothfold.learn.pilco import (
     Layout,
     PilcoConfig,
     System,
     augment,
     immediate_cost,
+    long_term_cost,
     optimise_policy,
     rollout,
     run_pilco,
     transitions,
 )
+from clothfold.learn.pilco_cli import parse_seeds
 from clothfold.learn.policies import RbfPolicy
 from clothfold.learn.systems import cartpole, pendulum
 
@@ -108,3 +114,61 @@ def test_bad_input_names_the_argument(rng: np.random.Generator) -> None:
     with pytest.raises(InvalidArgumentError) as err:
         optimise_policy(system, model, policy, params, 0, 2)
     assert err.value.argument == "n_steps"
+
+
+def test_restarts_keep_the_lowest_predicted_cost() -> None:
+    # The first start is the same with and without restarts, and screening runs as many iterations
+    # as the plain optimisation, so the kept optimum can only be lower.
+    plain = run_pilco(pendulum(), dataclasses.replace(TINY, policy_restarts=0), seed=5)
+    restarted = run_pilco(pendulum(), dataclasses.replace(TINY, policy_restarts=2, restart_iterations=3), seed=5)
+    assert plain.episodes[1].restarts == 0 and restarted.episodes[1].restarts == 2
+    assert restarted.episodes[1].predicted_cost <= plain.episodes[1].predicted_cost
+    assert restarted.episodes[1].evaluations > plain.episodes[1].evaluations
+    again = run_pilco(pendulum(), dataclasses.replace(TINY, policy_restarts=2, restart_iterations=3), seed=5)
+    for key in restarted.params:
+        np.testing.assert_array_equal(np.asarray(restarted.params[key]), np.asarray(again.params[key]))
+
+
+def test_more_bad_input_names_the_argument(rng: np.random.Generator) -> None:
+    system = pendulum()
+
+    @dataclasses.dataclass(frozen=True)
+    class WrongStep:
+        inner: object
+
+        def __getattr__(self, name: str) -> object:
+            return getattr(self.inner, name)
+
+        def step(self, state: np.ndarray, control: np.ndarray) -> np.ndarray:
+            return np.zeros(3)
+
+    with pytest.raises(ShapeError) as err:
+        rollout(WrongStep(system), 3, rng)  # type: ignore[arg-type]
+    assert err.value.argument == "state"
+    for field, value in (("model_pad_to", 0), ("policy_restarts", -1), ("n_basis", 0)):
+        with pytest.raises(InvalidArgumentError) as err:
+            dataclasses.replace(TINY, **{field: value}).validate()
+        assert err.value.argument == field
+    layout = Layout.of(system)
+    _, observed, controls = rollout(system, 10, rng)
+    model = fit_gp(*transitions(layout, observed, controls), GPConfig(max_iterations=5))
+    policy = RbfPolicy(n_basis=2)
+    params = policy.init(np.zeros(3), np.eye(3), 1, rng)
+    with pytest.raises(InvalidArgumentError) as err:
+        long_term_cost(policy, params, model.arrays(), layout, 1.0, np.zeros(4), np.eye(4), np.zeros(2), np.eye(2), 0)
+    assert err.value.argument == "n_steps"
+    with pytest.raises(InvalidArgumentError) as err:
+        parse_seeds("0-x")
+    assert err.value.argument == "seeds"
+    assert parse_seeds("0-2,7") == [0, 1, 2, 7]
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(st.integers(0, 5), min_size=1, max_size=6),
+    st.integers(0, 1),
+)
+def test_select_equals_fancy_indexing(idx: list[int], axis: int) -> None:
+    x = np.arange(36.0).reshape(6, 6) * 0.37 - 3.0
+    got = np.asarray(select(jnp.asarray(x), tuple(idx), axis))
+    np.testing.assert_array_equal(got, np.take(x, idx, axis=axis))

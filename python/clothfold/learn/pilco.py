@@ -104,6 +104,19 @@ class PilcoConfig:
             (``None``: the system's ``cost_width``).
         success_window: the last seconds of an episode that must all be within it.
         stop_on_success: stop at the first successful episode.
+        model_pad_to: the dynamics model is padded (exactly, by zero-weight points) to a
+            multiple of this many points for the policy optimisation, so JAX compiles the
+            long-term cost once per size bucket; the cost of an evaluation grows with the square
+            of the padded size, so the bucket is best the points one episode adds.
+        policy_restarts: extra policy optimisations from fresh random parameters, on the first
+            ``restart_episodes`` learnt episodes and (``restart_on_stall``) after an episode that
+            did not lower the lowest cost seen so far; the parameters of lowest predicted
+            long-term cost are kept.
+        restart_iterations: with restarts, every start (the current parameters and the fresh
+            ones) is first optimised for this many iterations, and only the one of lowest
+            predicted cost goes on for ``policy_iterations``.
+        restart_episodes: the first learnt episodes that get the restarts.
+        restart_on_stall: restart after an episode that did not improve on the best one.
     """
 
     horizon: float = 4.0
@@ -116,6 +129,11 @@ class PilcoConfig:
     success_distance: float | None = None
     success_window: float = 1.0
     stop_on_success: bool = True
+    model_pad_to: int = 40
+    policy_restarts: int = 2
+    restart_iterations: int = 30
+    restart_episodes: int = 1
+    restart_on_stall: bool = True
 
     def validate(self) -> None:
         """Raises :class:`InvalidArgumentError` naming the first invalid field."""
@@ -123,7 +141,9 @@ class PilcoConfig:
             raise InvalidArgumentError(f"horizon: must be > 0, got {self.horizon!r}", "horizon")
         if self.policy not in ("rbf", "linear"):
             raise InvalidArgumentError(f"policy: must be 'rbf' or 'linear', got {self.policy!r}", "policy")
-        for name in ("n_basis", "n_initial_rollouts", "policy_iterations"):
+        if int(self.policy_restarts) < 0 or int(self.restart_episodes) < 0:
+            raise InvalidArgumentError("policy_restarts: must be >= 0", "policy_restarts")
+        for name in ("n_basis", "n_initial_rollouts", "policy_iterations", "model_pad_to", "restart_iterations"):
             if int(getattr(self, name)) < 1:
                 raise InvalidArgumentError(f"{name}: must be >= 1, got {getattr(self, name)!r}", name)
         if int(self.max_episodes) < 0:
@@ -252,6 +272,8 @@ def long_term_cost(
     """``J = Σ_{t=1..T} E[c(x_t)]`` over ``n_steps`` predicted steps from ``N(m0, s0)``; returns
     ``(J, per-step expected costs)``. ``cost_target`` and ``cost_weight = CᵀC / width²`` live in
     the augmented state."""
+    if int(n_steps) < 1:
+        raise InvalidArgumentError(f"n_steps: must be >= 1, got {n_steps!r}", "n_steps")
 
     prepared = _prepare(policy, params)
     weights = gp_pair_weights(dynamics.beta, dynamics.inv_gram)
@@ -355,7 +377,9 @@ def rollout(
         else:
             z = augment(observed[-1][None], layout.angle_dims)[:, list(layout.input_dims)]
             u = np.asarray(evaluate(params, jnp.asarray(z)))[0]
-        x = system.step(x, u)
+        x = np.asarray(system.step(x, u), dtype=np.float64)
+        if x.shape != (layout.state_dim,):
+            raise ShapeError(f"state: the system's step returned shape {x.shape}, not ({layout.state_dim},)", "state")
         if not np.all(np.isfinite(x)):
             raise NonFiniteError("state: the system produced a non-finite state", "state")
         states.append(x)
@@ -440,6 +464,10 @@ class EpisodeRecord:
         predicted_cost: the long-term cost the model predicted for the policy (``nan`` if random).
         optimisation_seconds: wall time of the GP fit plus policy optimisation before it.
         success: whether the episode met the success criterion.
+        restarts: how many extra random initialisations the policy optimisation tried.
+        evaluations: long-term cost evaluations of the policy optimisation (all starts).
+        optimisation_cpu_seconds: processor time of the policy optimisation (on a shared
+            machine a steadier measure than the wall time).
     """
 
     index: int
@@ -452,6 +480,9 @@ class EpisodeRecord:
     gp_seconds: float
     optimisation_seconds: float
     success: bool
+    restarts: int = 0
+    evaluations: int = 0
+    optimisation_cpu_seconds: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -500,7 +531,18 @@ def run_pilco(
     inputs: list[NDArray[np.float64]] = []
     targets: list[NDArray[np.float64]] = []
 
-    def record(states: Any, observed: Any, controls: Any, random: bool, predicted: float, tg: float, to: float) -> None:
+    def record(
+        states: Any,
+        observed: Any,
+        controls: Any,
+        random: bool,
+        predicted: float,
+        tg: float,
+        to: float,
+        restarts: int = 0,
+        evaluations: int = 0,
+        cpu: float = 0.0,
+    ) -> None:
         zin, dx = transitions(layout, observed, controls)
         inputs.append(zin)
         targets.append(dx)
@@ -515,6 +557,9 @@ def run_pilco(
             gp_seconds=tg,
             optimisation_seconds=to,
             success=_success(system, cfg, states),
+            restarts=restarts,
+            evaluations=evaluations,
+            optimisation_cpu_seconds=cpu,
         )
         records.append(rec)
         if on_episode is not None:
@@ -522,7 +567,8 @@ def run_pilco(
         if log is not None:
             log(
                 f"episode {rec.index} {'random' if random else 'policy'} cost {rec.cost:.3f} "
-                f"predicted {predicted:.3f} gp {tg:.1f}s opt {to:.1f}s success {rec.success}"
+                f"predicted {predicted:.3f} gp {tg:.1f}s opt {to:.1f}s (cpu {cpu:.1f}s, {evaluations} evaluations, "
+                f"{restarts} restarts) success {rec.success}"
             )
 
     for _ in range(int(cfg.n_initial_rollouts)):
@@ -532,18 +578,48 @@ def run_pilco(
         layout, jnp.asarray(np.asarray(system.initial_mean, float)), jnp.asarray(np.asarray(system.initial_cov, float))
     )
     inp = list(layout.input_dims)
-    params = policy.init(np.asarray(m0)[inp], np.asarray(s0)[np.ix_(inp, inp)], layout.control_dim, rng)
+    m_in, s_in = np.asarray(m0)[inp], np.asarray(s0)[np.ix_(inp, inp)]
+    params = policy.init(m_in, s_in, layout.control_dim, rng)
     model: GPModel | None = None
     first_success: int | None = None
-    for _ in range(int(cfg.max_episodes)):
+    for k in range(int(cfg.max_episodes)):
         t0 = time.perf_counter()
         model = fit_gp(np.concatenate(inputs), np.concatenate(targets), cfg.gp, rng)
         t1 = time.perf_counter()
-        params, predicted, _ = optimise_policy(
-            system, model, policy, params, n_steps, int(cfg.policy_iterations), int(cfg.gp.pad_to)
+        costs = [r.cost for r in records]
+        stalled = bool(cfg.restart_on_stall) and k > 0 and costs[-1] >= min(costs[:-1])
+        starts = [params]
+        if k < int(cfg.restart_episodes) or stalled:
+            starts += [policy.init(m_in, s_in, layout.control_dim, rng) for _ in range(int(cfg.policy_restarts))]
+        c1 = time.process_time()
+        n_restarts = len(starts) - 1
+        evaluations = 0
+        if n_restarts:
+            screened = []
+            for start in starts:
+                found, value, count = optimise_policy(
+                    system, model, policy, start, n_steps, int(cfg.restart_iterations), int(cfg.model_pad_to)
+                )
+                screened.append((found, value))
+                evaluations += count
+            # min keeps the first of equal costs: the current parameters win ties.
+            starts = [min(screened, key=lambda fv: fv[1])[0]]
+        params, predicted, count = optimise_policy(
+            system, model, policy, starts[0], n_steps, int(cfg.policy_iterations), int(cfg.model_pad_to)
         )
+        evaluations += count
         t2 = time.perf_counter()
-        record(*rollout(system, n_steps, rng, policy, params), False, predicted, t1 - t0, t2 - t1)
+        cpu = time.process_time() - c1
+        record(
+            *rollout(system, n_steps, rng, policy, params),
+            False,
+            predicted,
+            t1 - t0,
+            t2 - t1,
+            n_restarts,
+            evaluations,
+            cpu,
+        )
         if records[-1].success and first_success is None:
             first_success = len(records)
             if cfg.stop_on_success:

@@ -25,6 +25,20 @@ def test_pendulum_swingup_example() -> None:
     assert float(last[5]) < 30.0
 
 
+def test_double_integrator_example() -> None:
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "examples/pilco/double_integrator.py")],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+    )
+    last = out.stdout.strip().splitlines()[-1].split()
+    assert last[0] == "episodes" and last[2] == "success" and last[4] == "final_distance"
+    assert last[3] == "True", out.stdout
+    assert float(last[5]) < 0.1
+
+
 def test_cli_pilco_writes_the_summary(tmp_path: Path) -> None:
     run = tmp_path / "run"
     out = subprocess.run(

@@ -172,3 +172,30 @@ def test_select_equals_fancy_indexing(idx: list[int], axis: int) -> None:
     x = np.arange(36.0).reshape(6, 6) * 0.37 - 3.0
     got = np.asarray(select(jnp.asarray(x), tuple(idx), axis))
     np.testing.assert_array_equal(got, np.take(x, idx, axis=axis))
+
+
+def test_cli_seed_sweep_writes_one_table(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import argparse
+    import json
+
+    from clothfold.learn import pilco_cli
+
+    args = argparse.Namespace(
+        system="pendulum",
+        seed=0,
+        seeds="3-4",
+        out=tmp_path / "sweep",
+        episodes=1,
+        iterations=3,
+        restarts=1,
+        basis=3,
+        horizon=1.0,
+        quiet=True,
+    )
+    assert pilco_cli.run(args) == 0
+    rows = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
+    assert [r["seed"] for r in rows] == [3, 4] and all(r["complete"] for r in rows)
+    assert all((tmp_path / "sweep" / f"seed-{s}" / "summary.json").exists() for s in (3, 4))
+    table = (tmp_path / "sweep" / "table.md").read_text().splitlines()
+    assert table[2].startswith("| 3 | ") and table[3].startswith("| 4 | ")
+    assert table[-1].endswith("optimisations.") and "of 2 seeds succeeded" in table[-1]

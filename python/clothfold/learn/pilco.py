@@ -113,8 +113,11 @@ class PilcoConfig:
             did not lower the lowest cost seen so far; the parameters of lowest predicted
             long-term cost are kept.
         restart_iterations: with restarts, every start (the current parameters and the fresh
-            ones) is first optimised for this many iterations, and only the one of lowest
-            predicted cost goes on for ``policy_iterations``.
+            ones) is optimised for this many iterations and the one of lowest predicted cost
+            goes on for ``policy_iterations``; ``None`` (the default): every start gets the full
+            ``policy_iterations`` and the best result is kept. (Short screening was tried: a
+            fresh start rarely beats a converged local optimum after a few iterations, so it
+            did not free the pendulum, seed 0, from its stall.)
         restart_episodes: the first learnt episodes that get the restarts.
         restart_on_stall: restart after an episode that did not improve on the best one.
     """
@@ -131,7 +134,7 @@ class PilcoConfig:
     stop_on_success: bool = True
     model_pad_to: int = 40
     policy_restarts: int = 2
-    restart_iterations: int = 30
+    restart_iterations: int | None = None
     restart_episodes: int = 1
     restart_on_stall: bool = True
 
@@ -143,7 +146,9 @@ class PilcoConfig:
             raise InvalidArgumentError(f"policy: must be 'rbf' or 'linear', got {self.policy!r}", "policy")
         if int(self.policy_restarts) < 0 or int(self.restart_episodes) < 0:
             raise InvalidArgumentError("policy_restarts: must be >= 0", "policy_restarts")
-        for name in ("n_basis", "n_initial_rollouts", "policy_iterations", "model_pad_to", "restart_iterations"):
+        if self.restart_iterations is not None and int(self.restart_iterations) < 1:
+            raise InvalidArgumentError("restart_iterations: must be >= 1 or None", "restart_iterations")
+        for name in ("n_basis", "n_initial_rollouts", "policy_iterations", "model_pad_to"):
             if int(getattr(self, name)) < 1:
                 raise InvalidArgumentError(f"{name}: must be >= 1, got {getattr(self, name)!r}", name)
         if int(self.max_episodes) < 0:
@@ -594,20 +599,29 @@ def run_pilco(
         c1 = time.process_time()
         n_restarts = len(starts) - 1
         evaluations = 0
-        if n_restarts:
-            screened = []
-            for start in starts:
-                found, value, count = optimise_policy(
-                    system, model, policy, start, n_steps, int(cfg.restart_iterations), int(cfg.model_pad_to)
-                )
-                screened.append((found, value))
-                evaluations += count
-            # min keeps the first of equal costs: the current parameters win ties.
-            starts = [min(screened, key=lambda fv: fv[1])[0]]
-        params, predicted, count = optimise_policy(
-            system, model, policy, starts[0], n_steps, int(cfg.policy_iterations), int(cfg.model_pad_to)
-        )
-        evaluations += count
+        screening = int(cfg.policy_iterations if cfg.restart_iterations is None else cfg.restart_iterations)
+        screened = []
+        for start in starts if n_restarts else []:
+            found, value, count = optimise_policy(
+                system, model, policy, start, n_steps, screening, int(cfg.model_pad_to)
+            )
+            screened.append((found, value))
+            evaluations += count
+        # min keeps the first of equal costs: the current parameters win ties.
+        best = min(screened, key=lambda fv: fv[1]) if screened else None
+        if best is not None and cfg.restart_iterations is None:
+            params, predicted = best
+        else:
+            params, predicted, count = optimise_policy(
+                system,
+                model,
+                policy,
+                params if best is None else best[0],
+                n_steps,
+                int(cfg.policy_iterations),
+                int(cfg.model_pad_to),
+            )
+            evaluations += count
         t2 = time.perf_counter()
         cpu = time.process_time() - c1
         record(

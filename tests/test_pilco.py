@@ -199,3 +199,12 @@ def test_cli_seed_sweep_writes_one_table(tmp_path) -> None:  # type: ignore[no-u
     table = (tmp_path / "sweep" / "table.md").read_text().splitlines()
     assert table[2].startswith("| 3 | ") and table[3].startswith("| 4 | ")
     assert table[-1].endswith("optimisations.") and "of 2 seeds succeeded" in table[-1]
+
+
+def test_sweep_table_of_a_seed_without_learnt_episodes() -> None:
+    from clothfold.learn.pilco_cli import sweep_table
+
+    row = {"seed": 7, "episodes": None, "interaction_seconds": None, "cost": [40.0], "wall_seconds": 3.0}
+    table = sweep_table([{**row, "optimisation_seconds": [], "optimisation_cpu_seconds": []}])
+    assert "| 7 | none in 1 | - | 40.0 | - | - | 3 |" in table
+    assert "0 of 1 seeds succeeded" in table

@@ -131,6 +131,10 @@ def _one(args: argparse.Namespace, seed: int, out: Path) -> dict[str, Any]:
     return summary
 
 
+def _mean_max(values: list[float]) -> str:
+    return f"{np.mean(values):.1f} / {np.max(values):.1f}" if values else "-"
+
+
 def sweep_table(summaries: list[dict[str, Any]]) -> str:
     """A markdown table of a sweep: one row per seed, then the medians over the seeds."""
     lines = [
@@ -145,8 +149,7 @@ def sweep_table(summaries: list[dict[str, Any]]) -> str:
         lines.append(
             f"| {s['seed']} | {n if n is not None else 'none in ' + str(len(s['cost']))} | "
             f"{s['interaction_seconds'] if n is not None else '-'} | {s['cost'][-1]:.1f} | "
-            f"{np.mean(opt):.1f} / {np.max(opt):.1f} | {np.mean(cpu):.1f} / {np.max(cpu):.1f} | "
-            f"{s['wall_seconds']:.0f} |"
+            f"{_mean_max(opt)} | {_mean_max(cpu)} | {s['wall_seconds']:.0f} |"
         )
     ok = [s["episodes"] for s in summaries if s["episodes"] is not None]
     opts = [t for s in summaries for t in s["optimisation_seconds"]]

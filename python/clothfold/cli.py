@@ -1,7 +1,8 @@
 """The ``clothfold`` command line.
 
 ``clothfold demo`` runs the project's main job on its embedded defaults (``make demo``);
-``clothfold pilco {cartpole,pendulum}`` learns a benchmark swing-up with PILCO.
+``clothfold pilco {cartpole,pendulum}`` learns a benchmark swing-up with PILCO;
+``clothfold shirt {learn,sweep}`` learns the sleeve fold on Baxter's chest.
 Each capability adds its own subcommand here.
 """
 
@@ -149,6 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
     from clothfold.learn import pilco_cli
 
     pilco_cli.add_parser(sub)
+    from clothfold.tasks.shirt import cli as shirt_cli
+
+    shirt_cli.add_parser(sub)
     return parser
 
 

@@ -108,6 +108,7 @@ class ChestScene:
         right_particles / left_particles: particles held by the right / left hand.
         right_offsets: ``(n, 3)`` held particles' offsets from the right hand at the start.
         left_positions: ``(n, 3)`` where the left hand holds its particles.
+        left_anchor: ``(3,)`` the left hand's shoulder point.
         start: the settled cloth state episodes start from.
         hand_start: ``(3,)`` the right hand (the held shoulder point) at the start.
     """
@@ -124,6 +125,7 @@ class ChestScene:
     right_offsets: NDArray[np.float64]
     left_particles: NDArray[np.int64]
     left_positions: NDArray[np.float64]
+    left_anchor: NDArray[np.float64]
     start: SimState
     hand_start: NDArray[np.float64]
 
@@ -196,6 +198,8 @@ def chest_scene(config: ChestConfig | None = None) -> ChestScene:
     left = held(shoulder)
     seam = [i for i in right if garment.layer[i] == 0 and np.allclose(garment.uv[i], (-shoulder, pat.body_length))]
     hand0 = rest[seam[0]].copy()
+    seam_left = [i for i in left if garment.layer[i] == 0 and np.allclose(garment.uv[i], (shoulder, pat.body_length))]
+    anchor = rest[seam_left[0]].copy()
     n_frames = round(cfg.settle_seconds * cfg.frame_rate) + 1
     still = [
         Grasp(right, np.ascontiguousarray(np.broadcast_to(rest[right], (n_frames, len(right), 3)))),
@@ -210,7 +214,7 @@ def chest_scene(config: ChestConfig | None = None) -> ChestScene:
         record=(),
         substeps=cfg.substeps,
     )
-    for arr in (normal, up, across, face_top, right, left, hand0):
+    for arr in (normal, up, across, face_top, right, left, hand0, anchor):
         arr.setflags(write=False)
     return ChestScene(
         config=cfg,
@@ -225,6 +229,7 @@ def chest_scene(config: ChestConfig | None = None) -> ChestScene:
         right_offsets=rest[right] - hand0,
         left_particles=left,
         left_positions=rest[left].copy(),
+        left_anchor=anchor,
         start=settled.final,
         hand_start=hand0,
     )

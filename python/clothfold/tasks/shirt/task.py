@@ -80,6 +80,9 @@ class TaskConfig:
         workspace: ``(x_lo, x_hi, y_lo, y_hi, z_lo, z_hi)`` of the hand around its start (m).
         pad_clearance: the hand keeps this far in front of the pad's face (m).
         grid_step: the length of the teacher's moves and of the discrete task's unit moves (m).
+        max_spread: the right hand keeps within this many body widths of the left hand's
+            shoulder point (the hands cannot pull the shirt much longer than it is between
+            them: beyond that the cloth would tear, and the simulator's constraints fight).
     """
 
     chest: ChestConfig = field(default_factory=ChestConfig)
@@ -90,9 +93,10 @@ class TaskConfig:
     hidden_offset: float = -0.1
     success_threshold: float = 0.15
     success_run: int = 5
-    workspace: tuple[float, float, float, float, float, float] = (-0.05, 0.30, -0.10, 0.45, -0.45, 0.10)
+    workspace: tuple[float, float, float, float, float, float] = (-0.05, 0.30, -0.10, 0.45, -0.45, 0.03)
     pad_clearance: float = 0.01
     grid_step: float = 0.06
+    max_spread: float = 1.1
 
     def validate(self) -> None:
         """Raises :class:`InvalidArgumentError` naming the first invalid field."""
@@ -116,6 +120,8 @@ class TaskConfig:
             or not (w[0] < 0 < w[1] and w[2] < 0 < w[3] and w[4] < 0 < w[5])
         ):
             raise InvalidArgumentError("workspace: must be (lo, hi) x 3 around the start, lo < 0 < hi", "workspace")
+        if not (math.isfinite(self.max_spread) and self.max_spread > 0):
+            raise InvalidArgumentError(f"max_spread: must be > 0, got {self.max_spread!r}", "max_spread")
         if not (math.isfinite(self.pad_clearance) and self.pad_clearance >= 0):
             raise InvalidArgumentError("pad_clearance: must be >= 0", "pad_clearance")
         frames = self.step_seconds * self.chest.frame_rate
@@ -321,12 +327,19 @@ class ShirtTask:
     # --- geometry --------------------------------------------------------------------------
 
     def clamp_hand(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``p`` kept in the workspace box and in front of the pad."""
-        w = self.config.workspace
-        h0 = self.scene.hand_start
+        """``p`` kept in the workspace box, within ``max_spread`` of the left hand and in front
+        of the pad."""
+        cfg = self.config
+        w = cfg.workspace
+        sc = self.scene
+        h0 = sc.hand_start
         q = np.clip(p, h0 + np.array(w[0::2]), h0 + np.array(w[1::2]))
-        front = float(self.scene.face_x(q[2], q[1])) + self.config.pad_clearance
-        q[0] = max(q[0], front)
+        anchor = sc.left_anchor
+        reach = cfg.max_spread * sc.config.pattern.body_width
+        d = np.linalg.norm(q - anchor)
+        if d > reach:
+            q = anchor + (q - anchor) * (reach / d)
+        q[0] = max(q[0], float(sc.face_x(q[2], q[1])) + cfg.pad_clearance)
         return q
 
     # --- observation -----------------------------------------------------------------------

@@ -1,0 +1,210 @@
+"""``clothfold shirt learn`` and ``clothfold shirt sweep``: the sleeve fold learnt by PILCO (with
+and without the marker term) and by Q-learning.
+
+``learn`` writes ``RUN/summary.json`` (rewritten after every episode; ``complete`` is false
+until the run ends): ``method``, ``seed``, ``episodes`` (the 1-based episode at which ``E_m <
+0.15`` had held for five consecutive episodes, or null), ``success``, ``E_m`` and ``cost`` per
+episode, ``final_E_m``, ``seconds`` per episode, the settings. ``sweep`` runs several methods and
+seeds in one process (JAX compiles PILCO's cost once per method) into ``OUT/<method>-<seed>/``
+and writes ``OUT/table.json``, ``OUT/table.md`` (Table II beside the paper's) and the Fig. 4-style
+plot ``OUT/e_m.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["METHODS", "PAPER_TABLE_II", "add_parser", "learn_one", "table_ii"]
+
+METHODS = ("pilco", "pilco-no-marker", "qlearning")
+
+#: The paper's Table II: E_m and episodes N per method.
+PAPER_TABLE_II: dict[str, tuple[float, int]] = {
+    "pilco": (0.0358, 11),
+    "pilco-no-marker": (0.2058, 7),
+    "qlearning": (0.1328, 200),
+}
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Adds the ``shirt`` subcommands to ``sub``."""
+    shirt = sub.add_parser("shirt", help="the sleeve fold on Baxter's chest").add_subparsers(
+        dest="shirt", required=True
+    )
+    lp = shirt.add_parser("learn", help="learn the sleeve fold with one method and seed")
+    lp.add_argument("--method", choices=METHODS, required=True)
+    lp.add_argument("--seed", type=int, default=0)
+    lp.add_argument("--out", type=Path, required=True, help="run directory")
+    _common(lp)
+    lp.set_defaults(func=_learn)
+    sp = shirt.add_parser("sweep", help="Table II: every method over several seeds")
+    sp.add_argument("--methods", default=",".join(METHODS), help="comma-separated, default all three")
+    sp.add_argument("--seeds", type=int, default=10, help="seeds 0 .. N-1 (default 10)")
+    sp.add_argument("--first-seed", type=int, default=0)
+    sp.add_argument("--out", type=Path, required=True)
+    _common(sp)
+    sp.set_defaults(func=_sweep)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--pilco-episodes", type=int, default=15, help="PILCO: most episodes, the random one included")
+    p.add_argument("--iterations", type=int, default=30, help="PILCO: L-BFGS-B iterations per policy optimisation")
+    p.add_argument("--basis", type=int, default=10, help="PILCO: RBF policy basis functions")
+    p.add_argument("--q-episodes", type=int, default=300, help="Q-learning: most episodes")
+    p.add_argument("--quiet", action="store_true")
+
+
+def _configs(args: argparse.Namespace) -> tuple[Any, Any]:
+    from clothfold.learn.gp import GPConfig
+    from clothfold.tasks.shirt.pilco import ShirtPilcoConfig
+    from clothfold.tasks.shirt.qlearning import ShirtQConfig
+
+    # one padding bucket holds every PILCO data set of the run (10 transitions an episode)
+    gp = GPConfig(max_iterations=80, pad_to=max(100, 10 * int(args.pilco_episodes)))
+    pilco = ShirtPilcoConfig(
+        max_episodes=int(args.pilco_episodes), policy_iterations=int(args.iterations), n_basis=int(args.basis), gp=gp
+    )
+    return pilco, ShirtQConfig(max_episodes=int(args.q_episodes))
+
+
+def _summary(run: Any, complete: bool, settings: dict[str, Any], wall: float) -> dict[str, Any]:
+    return {
+        "method": run.method,
+        "seed": run.seed,
+        "complete": complete,
+        "episodes": run.episodes,
+        "success": run.success,
+        "E_m": run.e_m,
+        "final_E_m": run.e_m[-1] if run.e_m else None,
+        "cost": run.cost,
+        "seconds": run.seconds,
+        "wall_seconds": wall,
+        "final_hand": run.final_hand,
+        "final_controls": run.final_controls,
+        "extra": run.extra,
+        "settings": settings,
+    }
+
+
+def learn_one(method: str, seed: int, out: Path, args: argparse.Namespace) -> dict[str, Any]:
+    """Runs one method on one seed into ``out``; returns the summary."""
+    from dataclasses import asdict, replace
+
+    from clothfold.tasks.shirt.pilco import run_shirt_pilco
+    from clothfold.tasks.shirt.qlearning import run_shirt_qlearning
+    from clothfold.tasks.shirt.task import default_task
+
+    task = default_task()
+    pilco, qcfg = _configs(args)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    log = None if args.quiet else print
+    if method == "qlearning":
+        settings = {"qlearning": asdict(qcfg)}
+    else:
+        pilco = replace(pilco, marker_term=(method == "pilco"))
+        settings = {"pilco": asdict(pilco)}
+    settings["task"] = {
+        "n_moves": task.config.n_moves,
+        "step_seconds": task.config.step_seconds,
+        "success_threshold": task.config.success_threshold,
+        "success_run": task.config.success_run,
+        "grid_step": task.config.grid_step,
+    }
+
+    def write(run: Any, complete: bool = False) -> dict[str, Any]:
+        s = _summary(run, complete, settings, time.perf_counter() - start)
+        (out / "summary.json").write_text(json.dumps(s, indent=1) + "\n")
+        return s
+
+    if method == "qlearning":
+        run = run_shirt_qlearning(task, qcfg, seed=seed, log=log, on_episode=write)
+    elif method in ("pilco", "pilco-no-marker"):
+        run = run_shirt_pilco(task, pilco, seed=seed, log=log, on_episode=write)
+    else:
+        from clothfold.exceptions import InvalidArgumentError
+
+        raise InvalidArgumentError(f"method: must be one of {METHODS}, got {method!r}", "method")
+    return write(run, complete=True)
+
+
+def _learn(args: argparse.Namespace) -> int:
+    s = learn_one(args.method, int(args.seed), args.out, args)
+    n = s["episodes"]
+    print(
+        f"{s['method']} seed {s['seed']} episodes {n if n is not None else 'none'} success {s['success']} "
+        f"final_E_m {s['final_E_m']:.4f}"
+    )
+    return 0
+
+
+def table_ii(summaries: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per method: seeds run, successes, E_m of the final episode (mean, median, std) and episodes
+    to success N (mean and median over the successful seeds)."""
+    import numpy as np
+
+    out: dict[str, dict[str, Any]] = {}
+    for method in METHODS:
+        runs = [s for s in summaries if s["method"] == method]
+        if not runs:
+            continue
+        final = np.array([s["final_E_m"] for s in runs], dtype=float)
+        n = [s["episodes"] for s in runs if s["episodes"] is not None]
+        out[method] = {
+            "seeds": len(runs),
+            "successes": len(n),
+            "E_m_mean": float(final.mean()),
+            "E_m_median": float(np.median(final)),
+            "E_m_std": float(final.std()),
+            "N_mean": float(np.mean(n)) if n else None,
+            "N_median": float(np.median(n)) if n else None,
+            "episodes_run": [len(s["E_m"]) for s in runs],
+            "paper_E_m": PAPER_TABLE_II[method][0],
+            "paper_N": PAPER_TABLE_II[method][1],
+        }
+    return out
+
+
+def table_markdown(table: dict[str, dict[str, Any]]) -> str:
+    """Table II as Markdown, ours beside the paper's."""
+    lines = [
+        "| method | seeds | succeeded | E_m final, mean ± std (median) | N to success, mean (median) "
+        "| paper E_m | paper N |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for method, r in table.items():
+        nm = "—" if r["N_mean"] is None else f"{r['N_mean']:.1f} ({r['N_median']:.0f})"
+        lines.append(
+            f"| {method} | {r['seeds']} | {r['successes']} | {r['E_m_mean']:.4f} ± {r['E_m_std']:.4f} "
+            f"({r['E_m_median']:.4f}) | {nm} | {r['paper_E_m']} | {r['paper_N']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from clothfold.viz.shirt import e_m_figure
+
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    summaries = []
+    out: Path = args.out
+    # seed by seed, every method on each, so a sweep cut short still compares the methods
+    for seed in range(int(args.first_seed), int(args.first_seed) + int(args.seeds)):
+        for method in methods:
+            s = learn_one(method, seed, out / f"{method}-{seed}", args)
+            summaries.append(s)
+            print(
+                f"sweep {method} seed {seed} episodes {s['episodes']} final_E_m {s['final_E_m']:.4f} "
+                f"{s['wall_seconds']:.0f}s",
+                flush=True,
+            )
+            table = table_ii(summaries)
+            (out / "table.json").write_text(json.dumps(table, indent=1) + "\n")
+            (out / "table.md").write_text(table_markdown(table))
+    e_m_figure(summaries, out / "e_m.png")
+    print(table_markdown(table_ii(summaries)), end="")
+    return 0

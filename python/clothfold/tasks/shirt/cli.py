@@ -7,7 +7,8 @@ until the run ends): ``method``, ``seed``, ``episodes`` (the 1-based episode at 
 episode, ``final_E_m``, ``seconds`` per episode, the settings. ``sweep`` runs several methods and
 seeds in one process (JAX compiles PILCO's cost once per method) into ``OUT/<method>-<seed>/``
 and writes ``OUT/table.json``, ``OUT/table.md`` (Table II beside the paper's) and the Fig. 4-style
-plot ``OUT/e_m.png``.
+plot ``OUT/e_m.png``; ``table`` rebuilds the table and the figure from the summaries of a
+(possibly unfinished) sweep.
 """
 
 from __future__ import annotations
@@ -49,6 +50,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     sp.add_argument("--out", type=Path, required=True)
     _common(sp)
     sp.set_defaults(func=_sweep)
+    tp = shirt.add_parser("table", help="Table II and the E_m figure from the summaries under a directory")
+    tp.add_argument("runs", type=Path, help="directory holding <method>-<seed>/summary.json")
+    tp.add_argument("--figure", type=Path, help="write the E_m-per-episode figure here (PNG)")
+    tp.add_argument("--complete-only", action="store_true", help="leave out runs still in progress")
+    tp.set_defaults(func=_table)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -184,6 +190,21 @@ def table_markdown(table: dict[str, dict[str, Any]]) -> str:
             f"({r['E_m_median']:.4f}) | {nm} | {r['paper_E_m']} | {r['paper_N']} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _table(args: argparse.Namespace) -> int:
+    from clothfold.viz.shirt import e_m_figure
+
+    summaries = [json.loads(p.read_text()) for p in sorted(Path(args.runs).glob("*/summary.json"))]
+    if args.complete_only:
+        summaries = [s for s in summaries if s.get("complete")]
+    if not summaries:
+        print(f"clothfold shirt table: no summary.json under {args.runs}")
+        return 2
+    if args.figure:
+        e_m_figure(summaries, args.figure)
+    print(table_markdown(table_ii(summaries)), end="")
+    return 0
 
 
 def _sweep(args: argparse.Namespace) -> int:

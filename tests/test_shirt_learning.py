@@ -160,3 +160,20 @@ def test_pilco_on_the_shirt_is_deterministic(task: ShirtTask) -> None:
     b = run_shirt_pilco(task, cfg, seed=5)
     assert a.e_m == b.e_m and len(a.e_m) == 2
     assert a.extra["predicted_cost"][0] is None and a.extra["predicted_cost"][1] > 0
+
+
+def test_table_ii_summarises_the_runs() -> None:
+    from clothfold.tasks.shirt.cli import table_ii, table_markdown
+
+    runs = [
+        {"method": "pilco", "seed": 0, "E_m": [0.3, 0.1, 0.05], "final_E_m": 0.05, "episodes": 7},
+        {"method": "pilco", "seed": 1, "E_m": [0.3, 0.2], "final_E_m": 0.2, "episodes": None},
+        {"method": "qlearning", "seed": 0, "E_m": [0.3] * 4, "final_E_m": 0.3, "episodes": None},
+    ]
+    t = table_ii(runs)
+    assert t["pilco"]["seeds"] == 2 and t["pilco"]["successes"] == 1
+    assert t["pilco"]["E_m_mean"] == pytest.approx(0.125) and t["pilco"]["N_mean"] == 7.0
+    assert t["qlearning"]["N_mean"] is None and t["qlearning"]["paper_N"] == 200
+    assert "pilco-no-marker" not in t
+    md = table_markdown(t)
+    assert "| pilco | 2 | 1 | 0.1250" in md and "| qlearning | 1 | 0 |" in md

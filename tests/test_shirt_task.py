@@ -225,3 +225,18 @@ def _naive_run(e: list[float], threshold: float, run: int) -> int | None:
 @given(st.lists(st.floats(0.0, 0.3), max_size=30), st.integers(1, 6))
 def test_consecutive_success_matches_a_window_scan(e: list[float], run: int) -> None:
     assert consecutive_success(e, 0.15, run) == _naive_run(e, 0.15, run)
+
+
+def test_baxter_right_arm_reaches_the_teacher_path(task: ShirtTask) -> None:
+    """The folding hand's path is within Baxter's reach (position IK of the right arm, the left
+    hand at the shoulder it holds)."""
+    from clothfold.robot import Robot, baxter
+
+    path = [task.scene.hand_start.copy()]
+    for u in teacher_controls(task.config):
+        path.append(task.clamp_hand(path[-1] + u[:3] * task.config.step_seconds))
+    with Robot(baxter()) as robot:
+        q = None
+        for p in path:
+            q, err = robot.inverse(np.array([task.scene.left_anchor, p]), seed=q)
+            assert err.max() < 1e-3

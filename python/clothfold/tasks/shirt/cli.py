@@ -184,7 +184,7 @@ def table_markdown(table: dict[str, dict[str, Any]]) -> str:
         "|---|---|---|---|---|---|---|",
     ]
     for method, r in table.items():
-        nm = "—" if r["N_mean"] is None else f"{r['N_mean']:.1f} ({r['N_median']:.0f})"
+        nm = "—" if r["N_mean"] is None else f"{r['N_mean']:.1f} ({r['N_median']:.1f})"
         lines.append(
             f"| {method} | {r['seeds']} | {r['successes']} | {r['E_m_mean']:.4f} ± {r['E_m_std']:.4f} "
             f"({r['E_m_median']:.4f}) | {nm} | {r['paper_E_m']} | {r['paper_N']} |"

@@ -12,6 +12,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+#: The towel learning methods (``clothfold.tasks.towel.learning.METHODS``, named here so that the
+#: parser does not import the learning stack).
+TOWEL_METHODS = ("full", "power_importance", "rl_random", "explore")
+
 __all__ = ["build_parser", "main"]
 
 
@@ -84,10 +88,15 @@ def _towel_learn(args: argparse.Namespace) -> int:
     from clothfold.exceptions import ClothfoldError
     from clothfold.learn import PowerConfig
     from clothfold.tasks.towel.learning import LearnConfig, learn, load_training_set
+    from clothfold.tasks.towel.rollout import RolloutConfig
 
     try:
         training = load_training_set(args.demos)
-        config = LearnConfig(power=PowerConfig(max_rollouts=args.max_rollouts))
+        config = LearnConfig(
+            method=args.method,
+            power=PowerConfig(max_rollouts=args.max_rollouts),
+            rollout=RolloutConfig(observe=args.observe),
+        )
         summary = learn(training, seed=args.seed, out=args.out, config=config)
     except ClothfoldError as exc:
         print(f"clothfold towel learn: {exc}", file=sys.stderr)
@@ -96,6 +105,51 @@ def _towel_learn(args: argparse.Namespace) -> int:
         f"{len(summary['rollouts'])} rollouts, best reward {summary['best_reward']:.4f}, "
         f"converged at {summary['converged_at']}, final fold quality {summary['final_fold_quality']:.3f} -> {args.out}"
     )
+    return 0
+
+
+def _towel_sweep(args: argparse.Namespace) -> int:
+    from clothfold.exceptions import ClothfoldError
+    from clothfold.learn import PowerConfig
+    from clothfold.tasks.towel.learning import LearnConfig
+    from clothfold.tasks.towel.rollout import RolloutConfig
+    from clothfold.tasks.towel.sweep import run_sweep, table_markdown
+
+    methods = args.methods.split(",") if args.methods else None
+    config = LearnConfig(power=PowerConfig(max_rollouts=args.max_rollouts), rollout=RolloutConfig(observe=args.observe))
+    done = [0]
+
+    def tick(r: dict) -> None:
+        done[0] += 1
+        if not args.quiet:
+            print(
+                f"[{done[0]}] {r['method']} seed {r['seed']}: {r['rollouts']} rollouts, converged at "
+                f"{r['converged_at']}, final fold quality {r['final_fold_quality']:.3f}",
+                flush=True,
+            )
+
+    try:
+        kwargs = {} if methods is None else {"methods": methods}
+        result = run_sweep(
+            args.out, args.seeds, workers=args.workers, demos=args.demos, config=config, progress=tick, **kwargs
+        )
+    except ClothfoldError as exc:
+        print(f"clothfold towel sweep: {exc}", file=sys.stderr)
+        return 2
+    print(table_markdown(result["table"]), end="")
+    print(f"-> {args.out}/sweep.json, {args.out}/sweep.md")
+    return 0
+
+
+def _towel_sweep_readme(args: argparse.Namespace) -> int:
+    from clothfold.exceptions import ClothfoldError
+    from clothfold.tasks.towel.sweep import readme_table
+
+    try:
+        print(readme_table(args.sweep, args.readme), end="")
+    except ClothfoldError as exc:
+        print(f"clothfold towel sweep-readme: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 
@@ -139,8 +193,26 @@ def build_parser() -> argparse.ArgumentParser:
     tl.add_argument("--demos", type=Path, required=True, help="directory written by 'clothfold demos'")
     tl.add_argument("--seed", type=int, default=0)
     tl.add_argument("--out", type=Path, required=True, help="run directory (summary.json, rollouts)")
-    tl.add_argument("--max-rollouts", type=int, default=30, help="reinforcement rollouts at most")
+    tl.add_argument("--max-rollouts", type=int, default=20, help="reinforcement rollouts at most (default 20)")
+    tl.add_argument("--method", choices=TOWEL_METHODS, default="full", help="the paper's method or a baseline")
+    tl.add_argument("--observe", choices=("capture", "exact"), default="capture", help="how rollouts are observed")
     tl.set_defaults(func=_towel_learn)
+    sw = towel.add_parser("sweep", help="the full method and the baselines over seeds, in parallel processes")
+    sw.add_argument("--seeds", type=int, default=20, help="seeds 0 .. N-1 (default 20)")
+    sw.add_argument("--workers", type=int, default=2, help="runs at a time (default 2)")
+    sw.add_argument("--out", type=Path, required=True, help="sweep directory (sweep.json, sweep.md, runs)")
+    sw.add_argument(
+        "--demos", type=Path, help="recorded demonstrations (default: 80 recorded with seed 0 in OUT/demos)"
+    )
+    sw.add_argument("--methods", help=f"comma-separated subset of {','.join(TOWEL_METHODS)} (default all)")
+    sw.add_argument("--max-rollouts", type=int, default=20, help="reinforcement rollouts at most (default 20)")
+    sw.add_argument("--observe", choices=("capture", "exact"), default="capture", help="how rollouts are observed")
+    sw.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    sw.set_defaults(func=_towel_sweep)
+    sr = towel.add_parser("sweep-readme", help="put a sweep's table into the README between its markers")
+    sr.add_argument("--sweep", type=Path, required=True, help="sweep.json written by 'clothfold towel sweep'")
+    sr.add_argument("--readme", type=Path, default=Path("README.md"))
+    sr.set_defaults(func=_towel_sweep_readme)
     tr = towel.add_parser("regressors", help="Fig. 5: NN, RBF, nu-SVR, eps-SVR for O -> theta")
     tr.add_argument("--demos", type=Path, required=True)
     tr.add_argument("--out", type=Path, required=True, help="PNG (a .json beside it)")

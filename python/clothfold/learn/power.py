@@ -133,12 +133,12 @@ class PowerConfig:
     """
 
     update: Literal["modified", "importance"] = "modified"
-    noise_scale: float = 0.3
-    noise_decay: float = 0.7
+    noise_scale: float = 0.1
+    noise_decay: float = 0.5
     n_best: int = 5
     window: int = 3
     tolerance: float = 1e-3
-    max_rollouts: int = 30
+    max_rollouts: int = 20
 
 
 @dataclass

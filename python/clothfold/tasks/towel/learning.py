@@ -7,9 +7,9 @@ rewards lie within 0.001 (or a rollout cap). Every rollout is recorded.
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,7 +31,22 @@ from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.rollout import Rollout, RolloutConfig, execute
 from clothfold.trajectory import FIXED_FRAMES, to_fixed
 
-__all__ = ["LearnConfig", "TrainingSet", "learn", "load_training_set"]
+__all__ = ["METHODS", "SUCCESS_QUALITY", "LearnConfig", "Method", "TrainingSet", "learn", "load_training_set"]
+
+#: The learning methods: the paper's full method and the three baselines.
+#:
+#: - ``full``: exploration (k-means), expansion (PCA + RBF + Gaussian), the modified PoWER.
+#: - ``power_importance``: exploration, then PoWER with its original importance-sampling update
+#:   (over the ``n_best`` best rollouts so far, the explored ones included), started from the
+#:   best explored action.
+#: - ``rl_random``: the modified PoWER started from one demonstration drawn at random, no
+#:   exploration or expansion (that demonstration's execution is the first ``rl`` rollout).
+#: - ``explore``: the exploration layer alone; its result is its best-rewarded rollout.
+Method = Literal["full", "power_importance", "rl_random", "explore"]
+METHODS: tuple[str, ...] = ("full", "power_importance", "rl_random", "explore")
+
+#: The fold quality a run must end with to count as a success.
+SUCCESS_QUALITY = 0.9
 
 
 @dataclass(frozen=True)
@@ -87,6 +102,7 @@ def load_training_set(directory: str | Path, *, max_jump: float = 0.04) -> Train
 class LearnConfig:
     """The learning run: the paper's M, variance, ε and l, and the policy search."""
 
+    method: Method = "full"
     clusters: int = 10
     variance: float = 0.99
     epsilon: float = 0.2
@@ -111,14 +127,31 @@ def _record(phase: str, r: Rollout) -> dict[str, Any]:
 
 
 def learn(training: TrainingSet, *, seed: int, out: str | Path, config: LearnConfig | None = None) -> dict[str, Any]:
-    """Explore, expand, reinforce; writes ``out/summary.json`` and ``out/rollout_NNN.npz``."""
+    """Runs ``config.method`` (default the paper's: explore, expand, reinforce); writes
+    ``out/summary.json`` and ``out/rollout_NNN.npz``, and returns the summary.
+
+    The summary holds ``seed``, ``method``, ``rollouts`` (``phase``, ``reward``,
+    ``fold_quality`` and the robot's report, in order), ``converged_at`` (total rollouts when the
+    last three reinforcement rewards first lay within the tolerance, or ``None``),
+    ``first_success_at`` (total rollouts when the fold quality first reached
+    :data:`SUCCESS_QUALITY`, or ``None``), ``final_reward`` and ``final_fold_quality`` (the last
+    rollout's; for ``explore``, the best-rewarded one's) and what was reported, not fatal: fewer
+    demonstrations than clusters, captures that could not be cleaned, rollouts the robot could
+    not follow.
+    """
     config = config or LearnConfig()
+    if config.method not in METHODS:
+        raise InvalidArgumentError(f"method: unknown {config.method!r}, expected one of {METHODS}", "method")
     rng = np.random.default_rng(seed)
     run = Path(out)
     run.mkdir(parents=True, exist_ok=True)
     finals = training.finals
     records: list[dict[str, Any]] = []
     executed: list[tuple[NDArray[np.float64], float]] = []
+    notes: list[str] = []
+    pca_components: int | None = None
+    expansion_draws: int | None = None
+    search: PowerSearch | None = None
 
     with Robot(wam_torso()) as robot:
 
@@ -137,61 +170,102 @@ def learn(training: TrainingSet, *, seed: int, out: str | Path, config: LearnCon
             executed.append((r.action.ravel(), r.reward))
             return r
 
-        m = min(config.clusters, len(training.names))
-        clusters = explore(training.actions, KMeansConfig(n_clusters=m), rng=rng)
-        explored = [rollout("explore", training.actions[i]) for i in clusters.representatives]
-        best = int(np.argmax([r.reward for r in explored]))
-        best_action = explored[best].action
+        if config.method == "rl_random":
+            start = int(rng.integers(len(training.names)))
+            rollout("rl", training.actions[start])
+            seeds = [executed[0]]
+        else:
+            m = min(config.clusters, len(training.names))
+            if m < config.clusters:
+                notes.append(
+                    f"{len(training.names)} usable demonstrations: exploration uses M = {m}, not {config.clusters}"
+                )
+            clusters = explore(training.actions, KMeansConfig(n_clusters=m), rng=rng)
+            for i in clusters.representatives:
+                rollout("explore", training.actions[i])
+            best = int(np.argmax([r for _, r in executed]))
+            best_action = executed[best][0].reshape(FIXED_FRAMES, -1)
+            seeds = [executed[best]]
+            if config.method == "power_importance":
+                seeds = list(executed)
+            if config.method == "full":
+                pca = fit_pca(training.observations, config.variance)
+                pca_components = pca.n_components
+                reduced = pca.transform(training.observations)
+                rbf = RBFRegressor().fit(reduced, training.actions)
+                t_index = (FIXED_FRAMES - 1) * (training.observations.shape[1] // FIXED_FRAMES)
 
-        pca = fit_pca(training.observations, config.variance)
-        reduced = pca.transform(training.observations)
-        rbf = RBFRegressor().fit(reduced, training.actions)
-        t_index = (FIXED_FRAMES - 1) * (training.observations.shape[1] // FIXED_FRAMES)
+                def duration_of(z: NDArray[np.float64]) -> NDArray[np.float64]:
+                    return pca.inverse(z)[:, t_index]
 
-        def duration_of(z: NDArray[np.float64]) -> NDArray[np.float64]:
-            return pca.inverse(z)[:, t_index]
+                grown = expand(
+                    reduced,
+                    rbf.predict,
+                    duration_of,
+                    float(best_action[-1, 0]),
+                    n=config.expansions,
+                    epsilon=config.epsilon,
+                    rng=rng,
+                )
+                expansion_draws = grown.draws
+                for a in grown.actions:
+                    rollout("expand", a)
+                seeds = list(executed)
 
-        grown = expand(
-            reduced,
-            rbf.predict,
-            duration_of,
-            float(best_action[-1, 0]),
-            n=config.expansions,
-            epsilon=config.epsilon,
-            rng=rng,
+        if config.method != "explore":
+            power = config.power
+            if config.method == "power_importance":
+                power = replace(power, update="importance")
+            search = PowerSearch(
+                power,
+                ActionNoise.from_actions(training.actions, config.noise_components),
+                seeds=seeds,
+            )
+            while not search.done:
+                a = search.propose(rng)
+                r = rollout("rl", a)
+                search.tell(a, r.reward)
+
+    unfollowed = [k for k, r in enumerate(records) if r["reachable"] < 1.0]
+    if unfollowed:
+        notes.append(
+            f"{len(unfollowed)} of {len(records)} rollouts the robot could not follow everywhere (reach < 100 %)"
         )
-        for a in grown.actions:
-            rollout("expand", a)
-
-        top = max(range(len(executed)), key=lambda i: executed[i][1])
-        search = PowerSearch(
-            config.power,
-            ActionNoise.from_actions(training.actions, config.noise_components),
-            seeds=[executed[top]],
-        )
-        while not search.done:
-            a = search.propose(rng)
-            r = rollout("rl", a)
-            search.tell(a, r.reward)
-
-    imitation = len(explored) + len(grown.actions)
+    if training.skipped:
+        notes.append(f"{len(training.skipped)} captures could not be cleaned and were skipped: {training.skipped}")
+    if config.method == "explore":
+        final = max(range(len(records)), key=lambda k: records[k]["reward"])
+        converged_at = None
+    else:
+        assert search is not None
+        final = len(records) - 1
+        converged_at = len(records) if search.converged else None
+    first_success = next((k + 1 for k, r in enumerate(records) if r["fold_quality"] >= SUCCESS_QUALITY), None)
     summary = {
         "seed": seed,
+        "method": config.method,
         "rollouts": records,
-        "converged_at": imitation + len(search.rewards) if search.converged else None,
-        "final_fold_quality": records[-1]["fold_quality"],
+        "converged_at": converged_at,
+        "first_success_at": first_success,
+        "final_rollout": final,
+        "final_reward": records[final]["reward"],
+        "final_fold_quality": records[final]["fold_quality"],
         "best_reward": max(r["reward"] for r in records),
-        "pca_components": pca.n_components,
-        "expansion_draws": grown.draws,
+        "pca_components": pca_components,
+        "expansion_draws": expansion_draws,
         "demonstrations": len(training.names),
         "skipped_demonstrations": training.skipped,
+        "notes": notes,
         "config": {
-            "clusters": m,
+            "method": config.method,
+            "clusters": config.clusters,
             "variance": config.variance,
             "epsilon": config.epsilon,
             "expansions": config.expansions,
             "power": asdict(config.power),
+            "noise_components": config.noise_components,
             "observe": config.rollout.observe,
+            "orientation": config.rollout.orientation,
         },
     }
     (run / "summary.json").write_text(json.dumps(summary, indent=1))

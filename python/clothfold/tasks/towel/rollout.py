@@ -23,6 +23,7 @@ from clothfold.registration import reward
 from clothfold.robot import Robot
 from clothfold.robot.trajectory import JointTrajectory, solve_trajectory
 from clothfold.sim import Grasp, simulate
+from clothfold.sim.simulate import SimState
 from clothfold.tasks.towel.demonstrator import TOWEL_CAPTURE, TowelTask
 from clothfold.trajectory import FIXED_FRAMES, resample_at, to_fixed
 
@@ -37,7 +38,12 @@ class RolloutConfig:
         observe: ``"capture"`` (as in the paper: the markers go through the simulated capture and
             the cleaning) or ``"exact"`` (the simulator's markers).
         ik_method: ``"numerical"`` (PyBullet IK) or ``"analytic"`` (closed-form WAM IK).
-        orientation: gripper orientation for the IK (``"down"``: pinch pointing down).
+        orientation: gripper orientation for the IK: ``None`` (default) solves the grip's position
+            only, since the towel's corner is held as a point and the grip's orientation does not
+            enter the cloth model; ``"down"`` also asks for the pinch pointing down, which the
+            WAM cannot hold at the top of a swing (14 % of frames unreachable even without speed
+            limits), so the wrist flips and the speed limits turn each flip into a lag of up to
+            25 cm.
         robot_body: whether the robot's links collide with the towel.
         max_jump: the cleaning's matching gate, m (the towel moves fast during the swing).
         capture: the capture system's settings (the demonstrations' by default).
@@ -45,7 +51,7 @@ class RolloutConfig:
 
     observe: Literal["capture", "exact"] = "capture"
     ik_method: Literal["numerical", "analytic"] = "numerical"
-    orientation: str | None = "down"
+    orientation: str | None = None
     robot_body: bool = True
     max_jump: float = 0.04
     capture: CaptureConfig = TOWEL_CAPTURE
@@ -66,6 +72,9 @@ class Rollout:
         leftover_samples: marker samples the cleaning could not rebuild, filled here by linear
             interpolation in time (held at the ends) so that O is complete.
         final_positions: ``(N, 3)`` the towel's particles at the end.
+        positions: ``(T, N, 3)`` the towel's particles in every frame (for animations).
+        final_state: the simulator's state at the end (to continue from, e.g. the finishing
+            motion).
     """
 
     action: NDArray[np.float64] = field(repr=False)
@@ -80,6 +89,8 @@ class Rollout:
     leftover_samples: int
     fold_quality: float
     final_positions: NDArray[np.float64] = field(repr=False)
+    positions: NDArray[np.float64] = field(repr=False)
+    final_state: SimState = field(repr=False)
 
     @property
     def reachable_fraction(self) -> float:
@@ -178,4 +189,6 @@ def execute(
         leftover_samples=leftover,
         fold_quality=task.quality(cloth, result.positions[-1]),
         final_positions=result.positions[-1],
+        positions=result.positions,
+        final_state=result.final,
     )

@@ -66,6 +66,7 @@ bench: build $(BENCH_STAMP)
 	$(PY) benches/mocap_clean.py
 	$(PY) benches/sim_bench.py
 	$(PY) benches/pilco_bench.py
+	$(PY) benches/towel_bench.py
 
 clean:
 	rm -rf $(VENV) target

@@ -25,8 +25,11 @@ def _demo(args: argparse.Namespace) -> int:
     r = run_main_job(args.out, n_demos=args.n, seed=args.seed, progress=not args.quiet)
     print(
         f"main job: {r['demonstrations']} demonstrations ({r['usable_after_cleaning']} usable after cleaning), "
-        f"{r['rollouts']} rollouts, best reward {r['best_reward']:.4f}, best fold quality "
-        f"{r['best_fold_quality']:.3f}, converged at {r['converged_at']}, {r['seconds']['total']:.0f} s -> {args.out}"
+        f"{r['capture']['rollouts']} rollouts, best reward {r['capture']['best_reward']:.4f}, converged at "
+        f"{r['capture']['converged_at']}, final fold quality {r['capture']['final_fold_quality']:.3f} "
+        f"(exact markers: converged at {r['exact']['converged_at']}, final fold quality "
+        f"{r['exact']['final_fold_quality']:.3f}), fold error after finishing "
+        f"{100 * r['fold_error_after_finishing_m']:.1f} cm, {r['seconds']['total']:.0f} s -> {args.out}"
     )
     return 0
 

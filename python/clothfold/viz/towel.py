@@ -1,9 +1,11 @@
-"""Towel-fold figures: the paper's Fig. 5 (regressors for O → θ) and Fig. 6 (reward per rollout
-through exploration, expansion and reinforcement), with fold quality beside the reward."""
+"""Towel-fold figures: the paper's Fig. 4 (principal components per frame rate), Fig. 5
+(regressors for O → θ) and Fig. 6 (reward per rollout through exploration, expansion and
+reinforcement, with fold quality beside the reward), and the animation of a rollout."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import matplotlib
@@ -13,11 +15,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
 
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.tasks.towel.analysis import RegressorScore
 
-__all__ = ["regressors_figure", "rewards_figure"]
+__all__ = ["components_figure", "regressors_figure", "rewards_figure", "rollout_animation"]
 
 _PHASE_COLOURS = {"explore": "#1f77b4", "expand": "#ff7f0e", "rl": "#2ca02c"}
 
@@ -66,3 +69,89 @@ def regressors_figure(scores: Sequence[RegressorScore]) -> Figure:
     axes[1].set(ylabel="training time (ms)", yscale="log", title="training time")
     fig.tight_layout()
     return fig
+
+
+def components_figure(counts: Mapping[float, Mapping[float, int]]) -> Figure:
+    """Fig. 4: principal components for each variance fraction (bars) at each frame rate, from
+    :func:`clothfold.tasks.towel.analysis.components_by_rate`."""
+    if not counts:
+        raise InvalidArgumentError("counts: empty", "counts")
+    rates = list(counts)
+    fractions = list(next(iter(counts.values())))
+    fig, ax = plt.subplots(figsize=(6, 3.4))
+    width = 0.8 / len(fractions)
+    x = np.arange(len(rates))
+    for j, f in enumerate(fractions):
+        vals = [counts[r][f] for r in rates]
+        bars = ax.bar(x + j * width, vals, width, label=f"{100 * f:.0f} % variance")
+        ax.bar_label(bars, fontsize=7)
+    ax.set_xticks(x + width * (len(fractions) - 1) / 2, [f"{r:g} Hz" for r in rates])
+    ax.set(ylabel="principal components", title="Fig. 4: components of O per frame rate")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def rollout_animation(
+    times: ArrayLike,
+    positions: ArrayLike,
+    grippers: ArrayLike,
+    triangles: ArrayLike,
+    path: str | Path,
+    *,
+    table: tuple[float, float, float] = (0.72, 0.35, 1.15),
+    fps: int = 20,
+    title: str = "",
+) -> int:
+    """Writes a GIF of a rollout: side view (x-z) and top view (x-y) of the towel's mesh and the
+    robot's two grippers, every ``frame_rate / fps``-th frame. ``table`` is (top, near x, far x).
+    Returns the number of frames written."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    t = np.asarray(times, dtype=np.float64)
+    x = np.asarray(positions, dtype=np.float64)
+    g = np.asarray(grippers, dtype=np.float64)
+    tri = np.asarray(triangles)
+    if x.ndim != 3 or x.shape[0] != t.shape[0] or g.shape != (t.shape[0], 2, 3):
+        raise InvalidArgumentError(
+            f"positions, grippers: expected (T, N, 3) and (T, 2, 3) for T = {t.shape[0]}, got {x.shape}, {g.shape}",
+            "positions",
+        )
+    if fps < 1:
+        raise InvalidArgumentError(f"fps: must be >= 1, got {fps}", "fps")
+    step = max(1, round((t.shape[0] - 1) / max(t[-1] - t[0], 1e-9) / fps))
+    frames = list(range(0, t.shape[0], step))
+    if frames[-1] != t.shape[0] - 1:
+        frames.append(t.shape[0] - 1)
+    top, near, far = table
+    fig, (side, plan) = plt.subplots(1, 2, figsize=(8, 3.6))
+    lo, hi = np.minimum(x.min(axis=(0, 1)), g.min(axis=(0, 1))), np.maximum(x.max(axis=(0, 1)), g.max(axis=(0, 1)))
+    pad = 0.05
+    side.set(xlim=(lo[0] - pad, hi[0] + pad), ylim=(min(lo[2], top) - pad, hi[2] + pad), aspect="equal")
+    side.set(xlabel="x (m, toward the table)", ylabel="z (m)")
+    plan.set(xlim=(lo[0] - pad, hi[0] + pad), ylim=(lo[1] - pad, hi[1] + pad), aspect="equal")
+    plan.set(xlabel="x (m)", ylabel="y (m)")
+    side.plot([near, far], [top, top], "k-", lw=3)
+    plan.axvspan(near, far, color="0.9")
+    mesh_side = side.triplot(x[0, :, 0], x[0, :, 2], tri, color="tab:blue", lw=0.4)
+    mesh_plan = plan.triplot(x[0, :, 0], x[0, :, 1], tri, color="tab:blue", lw=0.4)
+    grip_side = side.plot(g[0, :, 0], g[0, :, 2], "rs", ms=6)[0]
+    grip_plan = plan.plot(g[0, :, 0], g[0, :, 1], "rs", ms=6)[0]
+    label = fig.suptitle("")
+    lines = list(mesh_side) + list(mesh_plan)
+
+    def draw(k: int) -> list[Any]:
+        for artist in lines:
+            artist.remove()
+        lines.clear()
+        lines.extend(side.triplot(x[k, :, 0], x[k, :, 2], tri, color="tab:blue", lw=0.4))
+        lines.extend(plan.triplot(x[k, :, 0], x[k, :, 1], tri, color="tab:blue", lw=0.4))
+        grip_side.set_data(g[k, :, 0], g[k, :, 2])
+        grip_plan.set_data(g[k, :, 0], g[k, :, 1])
+        label.set_text(f"{title}  t = {t[k]:.2f} s")
+        return [*lines, grip_side, grip_plan, label]
+
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
+    anim.save(str(path), writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return len(frames)

@@ -1,5 +1,6 @@
-"""Learning analyses of the towel paper: the regressor comparison of its Fig. 5 (NN, RBF, ν-SVR
-and ε-SVR for O → θ, with reduced and full inputs, on a 90/10 split)."""
+"""Learning analyses of the towel paper: the principal components kept at each frame rate (its
+Fig. 4) and the regressor comparison of its Fig. 5 (NN, RBF, ν-SVR and ε-SVR for O → θ, with
+reduced and full inputs, on a 90/10 split)."""
 
 from __future__ import annotations
 
@@ -19,7 +20,32 @@ from clothfold.learn import RBFRegressor, fit_pca
 from clothfold.learn._checks import matrix
 from clothfold.learn.power import ACTION_CHANNELS
 
-__all__ = ["MODELS", "RegressorScore", "compare_regressors", "gripper_point_error"]
+__all__ = ["MODELS", "RegressorScore", "compare_regressors", "components_by_rate", "gripper_point_error"]
+
+
+def components_by_rate(
+    recordings: Sequence[tuple[ArrayLike, ArrayLike]],
+    rates: Sequence[float] = (120.0, 60.0, 30.0, 15.0),
+    fractions: Sequence[float] = (0.90, 0.95, 0.99),
+    seconds: float = 5.0,
+) -> dict[float, dict[float, int]]:
+    """Fig. 4: principal components of the observations needed for each variance fraction when
+    the captures ``(times (T,), points (T, K, 3))`` are down-sampled to each rate. As in the
+    paper, a rate ``f`` gives fixed-length observations of ``f × seconds`` frames (the paper's
+    30 Hz × 5 s = 150), each ``[t, markers]``, resampled evenly over each motion."""
+    from clothfold.learn.pca import components_for
+    from clothfold.trajectory import to_fixed
+
+    if len(recordings) < 2:
+        raise InvalidArgumentError(f"recordings: need at least 2, got {len(recordings)}", "recordings")
+    out: dict[float, dict[float, int]] = {}
+    for rate in rates:
+        if not (np.isfinite(rate) and rate > 0):
+            raise InvalidArgumentError(f"rates: must be > 0, got {rate}", "rates")
+        n = max(2, round(float(rate) * seconds))
+        x = np.stack([to_fixed(t, p, n=n).ravel() for t, p in recordings])
+        out[float(rate)] = components_for(x, fractions)
+    return out
 
 
 def gripper_point_error(predicted: ArrayLike, actual: ArrayLike) -> float:

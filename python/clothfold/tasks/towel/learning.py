@@ -57,12 +57,15 @@ class TrainingSet:
         observations: ``(S, 150 × 85)`` O from the cleaned captures.
         actions: ``(S, 150 × 7)`` θ from the hands' paths.
         names: the demonstrations' names; ``skipped`` those whose capture could not be cleaned.
+        recordings: the cleaned captures ``(times (T,), points (T, 28, 3))`` at their own rate,
+            when kept (``load_training_set(..., keep_recordings=True)``; for Fig. 4).
     """
 
     observations: NDArray[np.float64] = field(repr=False)
     actions: NDArray[np.float64] = field(repr=False)
     names: list[str]
     skipped: list[str]
+    recordings: list[tuple[NDArray[np.float64], NDArray[np.float64]]] | None = field(default=None, repr=False)
 
     @property
     def finals(self) -> NDArray[np.float64]:
@@ -75,11 +78,12 @@ class TrainingSet:
         return self.actions.reshape(len(self.names), FIXED_FRAMES, -1)[:, -1, 0]
 
 
-def load_training_set(directory: str | Path, *, max_jump: float = 0.04) -> TrainingSet:
+def load_training_set(directory: str | Path, *, max_jump: float = 0.04, keep_recordings: bool = False) -> TrainingSet:
     """Reads ``demo_*.c3d`` (cleaned here) and ``demo_*.npz`` (the hands) from ``directory``.
-    A capture that cannot be cleaned into a complete final frame is skipped and listed."""
+    A capture that cannot be cleaned completely is skipped and listed, not fatal."""
     d = Path(directory)
     obs, acts, names, skipped = [], [], [], []
+    recordings: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
     for c3d in sorted(d.glob("demo_*.c3d")):
         data = np.load(c3d.with_suffix(".npz"))
         try:
@@ -93,9 +97,11 @@ def load_training_set(directory: str | Path, *, max_jump: float = 0.04) -> Train
         obs.append(o.ravel())
         acts.append(to_fixed(data["times"], data["hands"]).ravel())
         names.append(c3d.stem)
+        if keep_recordings:
+            recordings.append((cleaned.recording.times, cleaned.recording.points))
     if not names:
         raise InvalidArgumentError(f"directory: no usable demonstrations in {d}", "directory")
-    return TrainingSet(np.stack(obs), np.stack(acts), names, skipped)
+    return TrainingSet(np.stack(obs), np.stack(acts), names, skipped, recordings if keep_recordings else None)
 
 
 @dataclass(frozen=True)

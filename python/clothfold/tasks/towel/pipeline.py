@@ -1,48 +1,152 @@
 """The main job (``clothfold demo``, ``make demo``): demonstrations, cleaning, learning with one
-seed, and the figures, on embedded defaults."""
+seed (captured and exact observations), the finishing motion, the figures and the animation, on
+embedded defaults."""
 
 from __future__ import annotations
 
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from clothfold.learn import PowerConfig
+import numpy as np
+from numpy.typing import NDArray
+
+from clothfold.tasks.towel.analysis import components_by_rate
+from clothfold.tasks.towel.demonstrator import TowelTask
+from clothfold.tasks.towel.finishing import finish_fold
 from clothfold.tasks.towel.learning import LearnConfig, learn, load_training_set
 from clothfold.tasks.towel.record import record_demonstrations
+from clothfold.tasks.towel.rollout import RolloutConfig, execute
 
-__all__ = ["regressor_figure_job", "run_main_job"]
+__all__ = ["observation_spread", "regressor_figure_job", "run_main_job"]
+
+
+def observation_spread(
+    task: TowelTask,
+    robot: Any,
+    action: NDArray[np.float64],
+    finals: NDArray[np.float64],
+    *,
+    seeds: int = 5,
+) -> dict[str, Any]:
+    """The reward of one action observed exactly and through ``seeds`` independent captures
+    (capture noise, ghosts, occlusions, then the cleaning): how much of the reward's spread the
+    observation alone makes."""
+    exact = execute(task, robot, action, finals, rng=np.random.default_rng(0), config=RolloutConfig(observe="exact"))
+    captured = [execute(task, robot, action, finals, rng=np.random.default_rng(1000 + s)).reward for s in range(seeds)]
+    return {
+        "exact_reward": exact.reward,
+        "capture_rewards": captured,
+        "capture_mean": float(np.mean(captured)),
+        "capture_std": float(np.std(captured, ddof=1)) if seeds > 1 else 0.0,
+        "capture_range": float(np.ptp(captured)),
+        "fold_quality": exact.fold_quality,
+    }
 
 
 def run_main_job(out: str | Path = "runs/demo", *, n_demos: int = 80, seed: int = 0, progress: bool = True) -> dict:
-    """Records ``n_demos`` demonstrations, learns from them with ``seed``, writes
-    ``out/run/summary.json``, ``out/fig6_rewards.png`` and ``out/main_job.json`` (timings and
-    headline numbers), and returns the latter. (Fig. 5, the regressor comparison, takes minutes
-    because of its neural network: ``clothfold towel regressors``.)"""
-    from clothfold.viz import rewards_figure
+    """The main job: records ``n_demos`` demonstrations, learns from them with ``seed`` (rollouts
+    observed through the capture, as in the paper, and once more with the simulator's exact
+    markers for comparison), and writes into ``out``: ``run/summary.json`` (and
+    ``run_exact/``), ``fig4_components.png``, ``fig6_rewards.png``, ``best_rollout.gif`` (the
+    best rollout, then the scripted finishing motion), and ``main_job.json`` (timings and
+    headline numbers, returned). (Fig. 5, the regressor comparison, takes minutes because of its
+    neural network: ``clothfold towel regressors``.)"""
+    from clothfold.robot import Robot, wam_torso
+    from clothfold.viz import components_figure, rewards_figure, rollout_animation
 
     root = Path(out)
     t0 = time.perf_counter()
+    seconds: dict[str, float] = {}
+
+    def lap(name: str, since: list[float] = [t0]) -> None:  # noqa: B006 - the running clock
+        now = time.perf_counter()
+        seconds[name] = now - since[0]
+        since[0] = now
+
     rec = record_demonstrations(root / "demos", n_demos, seed=seed, progress=progress)
-    t_demos = time.perf_counter() - t0
-    training = load_training_set(root / "demos")
-    t_clean = time.perf_counter() - t0 - t_demos
-    summary = learn(training, seed=seed, out=root / "run", config=LearnConfig(power=PowerConfig(max_rollouts=20)))
-    t_learn = time.perf_counter() - t0 - t_demos - t_clean
-    fig = rewards_figure(summary)
-    fig.savefig(root / "fig6_rewards.png", dpi=110)
+    lap("demos")
+    training = load_training_set(root / "demos", keep_recordings=True)
+    lap("clean")
+    assert training.recordings is not None
+    counts = components_by_rate(training.recordings)
+    components_figure(counts).savefig(root / "fig4_components.png", dpi=110)
+    lap("fig4")
+    config = LearnConfig()
+    summary = learn(training, seed=seed, out=root / "run", config=config)
+    rewards_figure(summary).savefig(root / "fig6_rewards.png", dpi=110)
+    lap("learn")
+    exact = learn(
+        training, seed=seed, out=root / "run_exact", config=replace(config, rollout=RolloutConfig(observe="exact"))
+    )
+    lap("learn_exact")
+
+    task = config.task
+    rollouts = summary["rollouts"]
+    best = max(range(len(rollouts)), key=lambda k: rollouts[k]["reward"])
+    best_action = np.load(root / "run" / f"rollout_{best:03d}.npz")["action"]
+    with Robot(wam_torso()) as robot:
+        spread = observation_spread(task, robot, best_action, training.finals)
+        r = execute(
+            task,
+            robot,
+            best_action,
+            training.finals,
+            rng=np.random.default_rng(0),
+            config=RolloutConfig(observe="exact"),
+        )
+    finish = finish_fold(task, r.final_state, r.final_positions)
+    lap("compare_finish")
+    offset = task.cloth().positions[task.held] - r.achieved[0]
+    grippers = np.concatenate(
+        [
+            r.achieved + offset,
+            finish.path,
+            np.repeat(finish.path[-1:], len(finish.positions) - len(finish.path), axis=0),
+        ]
+    )
+    positions = np.concatenate([r.positions, finish.positions])
+    times = np.arange(len(positions)) / task.frame_rate
+    rollout_animation(
+        times,
+        positions,
+        grippers,
+        task.cloth().triangles,
+        root / "best_rollout.gif",
+        table=(task.table_top, task.table_near, task.table_near + task.table_depth),
+        title=f"rollout {best + 1} (reward {rollouts[best]['reward']:.3f}) + finishing",
+    )
+    lap("animation")
+
+    def head(s: dict[str, Any]) -> dict[str, Any]:
+        return {
+            "rollouts": len(s["rollouts"]),
+            "converged_at": s["converged_at"],
+            "first_success_at": s["first_success_at"],
+            "final_reward": s["final_reward"],
+            "final_fold_quality": s["final_fold_quality"],
+            "best_reward": s["best_reward"],
+        }
+
     result: dict[str, Any] = {
         "demonstrations": len(rec.names),
         "motions_tried": rec.attempts,
         "usable_after_cleaning": len(training.names),
-        "rollouts": len(summary["rollouts"]),
-        "best_reward": summary["best_reward"],
-        "converged_at": summary["converged_at"],
-        "final_fold_quality": summary["final_fold_quality"],
-        "best_fold_quality": max(r["fold_quality"] for r in summary["rollouts"]),
         "pca_components": summary["pca_components"],
-        "seconds": {"demos": t_demos, "clean": t_clean, "learn": t_learn, "total": time.perf_counter() - t0},
+        "fig4_components": {
+            f"{rate:g} Hz": {f"{100 * f:.0f} %": n for f, n in c.items()} for rate, c in counts.items()
+        },
+        "capture": head(summary),
+        "exact": head(exact),
+        "best_rollout": best + 1,
+        "best_fold_quality": rollouts[best]["fold_quality"],
+        "observation_spread": spread,
+        "fold_error_after_finishing_m": finish.fold_error,
+        "fold_error_before_finishing_m": finish.fold_error_before,
+        "notes": summary["notes"],
+        "seconds": {**seconds, "total": time.perf_counter() - t0},
     }
     (root / "main_job.json").write_text(json.dumps(result, indent=1))
     return result

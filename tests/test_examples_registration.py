@@ -25,7 +25,7 @@ def test_align_towel() -> None:
 
 def test_cli_demo_runs_the_main_job(tmp_path: Path) -> None:
     out = subprocess.run(
-        [sys.executable, "-m", "clothfold", "demo", "--n", "12", "--out", str(tmp_path), "-q"],
+        [sys.executable, "-m", "clothfold", "demo", "--n", "12", "--max-rollouts", "2", "--out", str(tmp_path), "-q"],
         capture_output=True,
         text=True,
         check=True,
@@ -33,4 +33,5 @@ def test_cli_demo_runs_the_main_job(tmp_path: Path) -> None:
     )
     assert out.stdout.strip().splitlines()[-1].startswith("main job: 12 demonstrations")
     assert (tmp_path / "run" / "summary.json").exists()
-    assert (tmp_path / "fig6_rewards.png").exists()
+    for name in ("fig6_rewards.png", "fig4_components.png", "best_rollout.gif", "main_job.json"):
+        assert (tmp_path / name).exists()

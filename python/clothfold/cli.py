@@ -22,7 +22,7 @@ __all__ = ["build_parser", "main"]
 def _demo(args: argparse.Namespace) -> int:
     from clothfold.tasks.towel.pipeline import run_main_job
 
-    r = run_main_job(args.out, n_demos=args.n, seed=args.seed, progress=not args.quiet)
+    r = run_main_job(args.out, n_demos=args.n, seed=args.seed, progress=not args.quiet, max_rollouts=args.max_rollouts)
     print(
         f"main job: {r['demonstrations']} demonstrations ({r['usable_after_cleaning']} usable after cleaning), "
         f"{r['capture']['rollouts']} rollouts, best reward {r['capture']['best_reward']:.4f}, converged at "
@@ -172,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", type=Path, default=Path("runs/demo"))
     demo.add_argument("--n", type=int, default=80, help="demonstrations (default 80)")
     demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("--max-rollouts", type=int, default=20, help="reinforcement rollouts at most (default 20)")
     demo.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     demo.set_defaults(func=_demo)
     cl = sub.add_parser("clean", help="clean a raw C3D capture: labels, ghosts, gaps")

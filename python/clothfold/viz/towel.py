@@ -86,8 +86,9 @@ def components_figure(counts: Mapping[float, Mapping[float, int]]) -> Figure:
         bars = ax.bar(x + j * width, vals, width, label=f"{100 * f:.0f} % variance")
         ax.bar_label(bars, fontsize=7)
     ax.set_xticks(x + width * (len(fractions) - 1) / 2, [f"{r:g} Hz" for r in rates])
-    ax.set(ylabel="principal components", title="Fig. 4: components of O per frame rate")
-    ax.legend(fontsize=7)
+    top = max(max(c.values()) for c in counts.values())
+    ax.set(ylabel="principal components", title="Fig. 4: components of O per frame rate", ylim=(0, 1.3 * top))
+    ax.legend(fontsize=7, ncol=len(fractions), loc="upper center")
     fig.tight_layout()
     return fig
 
@@ -100,7 +101,8 @@ def rollout_animation(
     path: str | Path,
     *,
     table: tuple[float, float, float] = (0.72, 0.35, 1.15),
-    fps: int = 20,
+    fps: int = 12,
+    dpi: int = 60,
     title: str = "",
 ) -> int:
     """Writes a GIF of a rollout: side view (x-z) and top view (x-y) of the towel's mesh and the
@@ -138,6 +140,7 @@ def rollout_animation(
     grip_side = side.plot(g[0, :, 0], g[0, :, 2], "rs", ms=6)[0]
     grip_plan = plan.plot(g[0, :, 0], g[0, :, 1], "rs", ms=6)[0]
     label = fig.suptitle("")
+    fig.tight_layout()
     lines = list(mesh_side) + list(mesh_plan)
 
     def draw(k: int) -> list[Any]:
@@ -152,6 +155,6 @@ def rollout_animation(
         return [*lines, grip_side, grip_plan, label]
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
-    anim.save(str(path), writer=PillowWriter(fps=fps))
+    anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi)
     plt.close(fig)
     return len(frames)

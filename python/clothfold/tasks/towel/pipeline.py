@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from clothfold.learn import PowerConfig
 from clothfold.tasks.towel.analysis import components_by_rate
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.finishing import finish_fold
@@ -46,14 +47,17 @@ def observation_spread(
     }
 
 
-def run_main_job(out: str | Path = "runs/demo", *, n_demos: int = 80, seed: int = 0, progress: bool = True) -> dict:
+def run_main_job(
+    out: str | Path = "runs/demo", *, n_demos: int = 80, seed: int = 0, progress: bool = True, max_rollouts: int = 20
+) -> dict:
     """The main job: records ``n_demos`` demonstrations, learns from them with ``seed`` (rollouts
     observed through the capture, as in the paper, and once more with the simulator's exact
     markers for comparison), and writes into ``out``: ``run/summary.json`` (and
     ``run_exact/``), ``fig4_components.png``, ``fig6_rewards.png``, ``best_rollout.gif`` (the
     best rollout, then the scripted finishing motion), and ``main_job.json`` (timings and
-    headline numbers, returned). (Fig. 5, the regressor comparison, takes minutes because of its
-    neural network: ``clothfold towel regressors``.)"""
+    headline numbers, returned). ``max_rollouts`` caps the reinforcement rollouts. (Fig. 5, the
+    regressor comparison, takes minutes because of its neural network: ``clothfold towel
+    regressors``.)"""
     from clothfold.robot import Robot, wam_torso
     from clothfold.viz import components_figure, rewards_figure, rollout_animation
 
@@ -74,7 +78,7 @@ def run_main_job(out: str | Path = "runs/demo", *, n_demos: int = 80, seed: int 
     counts = components_by_rate(training.recordings)
     components_figure(counts).savefig(root / "fig4_components.png", dpi=110)
     lap("fig4")
-    config = LearnConfig()
+    config = LearnConfig(power=PowerConfig(max_rollouts=max_rollouts))
     summary = learn(training, seed=seed, out=root / "run", config=config)
     rewards_figure(summary).savefig(root / "fig6_rewards.png", dpi=110)
     lap("learn")

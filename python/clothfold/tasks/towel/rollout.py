@@ -43,7 +43,7 @@ class RolloutConfig:
             enter the cloth model; ``"down"`` also asks for the pinch pointing down, which the
             WAM cannot hold at the top of a swing (14 % of frames unreachable even without speed
             limits), so the wrist flips and the speed limits turn each flip into a lag of up to
-            25 cm.
+            27 cm.
         robot_body: whether the robot's links collide with the towel.
         max_jump: the cleaning's matching gate, m (the towel moves fast during the swing).
         capture: the capture system's settings (the demonstrations' by default).

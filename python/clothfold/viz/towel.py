@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
@@ -135,24 +136,26 @@ def rollout_animation(
     plan.set(xlabel="x (m)", ylabel="y (m)")
     side.plot([near, far], [top, top], "k-", lw=3)
     plan.axvspan(near, far, color="0.9")
-    mesh_side = side.triplot(x[0, :, 0], x[0, :, 2], tri, color="tab:blue", lw=0.4)
-    mesh_plan = plan.triplot(x[0, :, 0], x[0, :, 1], tri, color="tab:blue", lw=0.4)
+    # The mesh as one line collection per view, its segments replaced frame by frame.
+    e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    edges = np.unique(e, axis=0)
+    mesh_side = LineCollection(x[0][edges][:, :, [0, 2]], colors="tab:blue", linewidths=0.5)
+    mesh_plan = LineCollection(x[0][edges][:, :, [0, 1]], colors="tab:blue", linewidths=0.5)
+    side.add_collection(mesh_side)
+    plan.add_collection(mesh_plan)
     grip_side = side.plot(g[0, :, 0], g[0, :, 2], "rs", ms=6)[0]
     grip_plan = plan.plot(g[0, :, 0], g[0, :, 1], "rs", ms=6)[0]
     label = fig.suptitle("")
     fig.tight_layout()
-    lines = list(mesh_side) + list(mesh_plan)
 
     def draw(k: int) -> list[Any]:
-        for artist in lines:
-            artist.remove()
-        lines.clear()
-        lines.extend(side.triplot(x[k, :, 0], x[k, :, 2], tri, color="tab:blue", lw=0.4))
-        lines.extend(plan.triplot(x[k, :, 0], x[k, :, 1], tri, color="tab:blue", lw=0.4))
+        seg = x[k][edges]
+        mesh_side.set_segments(seg[:, :, [0, 2]])
+        mesh_plan.set_segments(seg[:, :, [0, 1]])
         grip_side.set_data(g[k, :, 0], g[k, :, 2])
         grip_plan.set_data(g[k, :, 0], g[k, :, 1])
         label.set_text(f"{title}  t = {t[k]:.2f} s")
-        return [*lines, grip_side, grip_plan, label]
+        return [mesh_side, mesh_plan, grip_side, grip_plan, label]
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
     anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi)

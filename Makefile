@@ -67,6 +67,7 @@ bench: build $(BENCH_STAMP)
 	$(PY) benches/sim_bench.py
 	$(PY) benches/pilco_bench.py
 	$(PY) benches/shirt_bench.py
+	$(PY) benches/towel_bench.py
 
 clean:
 	rm -rf $(VENV) target

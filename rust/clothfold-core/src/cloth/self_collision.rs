@@ -14,9 +14,35 @@ use nalgebra::Vector3;
 pub struct SelfCollision {
     /// Minimum distance kept between a particle and a non-neighbouring triangle (m).
     pub thickness: f64,
+    /// How far (as a fraction of the mean edge) the boxes of the reusable pair list reach
+    /// beyond the frame's own boxes; 0 searches afresh every frame.
+    pub margin: f64,
     neighbours: Vec<Vec<u32>>,
     pairs: Vec<(u32, u32)>,
-    cell: f64,
+    /// Every pair whose margin-grown boxes overlapped at the last full search, in pair order.
+    reach: Vec<(u32, u32)>,
+    /// The particles' margin-grown boxes at the last full search.
+    reach_lo: Vec<Vector3<f64>>,
+    reach_hi: Vec<Vector3<f64>>,
+    searches: usize,
+    scratch: Scratch,
+}
+
+/// Buffers of the pair search, kept between frames.
+#[derive(Default)]
+struct Scratch {
+    lo: Vec<Vector3<f64>>,
+    hi: Vec<Vector3<f64>>,
+    tri_lo: Vec<Vector3<f64>>,
+    tri_hi: Vec<Vector3<f64>>,
+    cells: Vec<u64>,
+    owner: Vec<u32>,
+    start: Vec<u32>,
+    fill: Vec<u32>,
+    bucket: Vec<u32>,
+    seen: Vec<u32>,
+    near: Vec<u32>,
+    found: Vec<u32>,
 }
 
 fn key(c: [i64; 3]) -> u64 {
@@ -24,8 +50,14 @@ fn key(c: [i64; 3]) -> u64 {
         as u64
 }
 
+#[inline]
+fn overlap(lo: &Vector3<f64>, hi: &Vector3<f64>, l: &Vector3<f64>, h: &Vector3<f64>) -> bool {
+    lo.x <= h.x && hi.x >= l.x && lo.y <= h.y && hi.y >= l.y && lo.z <= h.z && hi.z >= l.z
+}
+
 impl SelfCollision {
-    /// Prepares self-collision for `n` particles joined by the mesh `edges`.
+    /// Prepares self-collision for `n` particles joined by the mesh `edges`, with the default
+    /// reuse margin (half the mean edge).
     pub fn new(n: usize, edges: &[(usize, usize)], thickness: f64) -> SelfCollision {
         let mut neighbours = vec![Vec::new(); n];
         for &(i, j) in edges {
@@ -48,9 +80,14 @@ impl SelfCollision {
         }
         SelfCollision {
             thickness,
+            margin: DEFAULT_MARGIN,
             neighbours,
             pairs: Vec::new(),
-            cell: 0.0,
+            reach: Vec::new(),
+            reach_lo: Vec::new(),
+            reach_hi: Vec::new(),
+            searches: 0,
+            scratch: Scratch::default(),
         }
     }
 
@@ -59,10 +96,29 @@ impl SelfCollision {
         self.pairs.len()
     }
 
+    /// The candidate pairs `(particle, triangle)` of the last [`SelfCollision::find_pairs`],
+    /// by particle, then triangle.
+    pub fn pairs(&self) -> &[(u32, u32)] {
+        &self.pairs
+    }
+
+    /// How many full spatial-hash searches have run so far (the other frames reused a list).
+    pub fn searches(&self) -> usize {
+        self.searches
+    }
+
     /// Rebuilds the candidate pairs for positions `x` and velocities `v` over the coming
     /// `dt`: each particle's and triangle's box covers its straight-line motion over `dt`, grown
-    /// by half that motion (for acceleration), `slack` and the thickness; boxes are hashed into
-    /// cells twice the mean edge (measured fastest on the benchmark scene).
+    /// by half that motion (for acceleration), `slack` and the thickness; a pair is a candidate
+    /// when the particle's box overlaps the triangle's and the particle is not a mesh
+    /// neighbour of it.
+    ///
+    /// The pairs come from a list kept between frames (a Verlet list): a full search with every
+    /// box grown by `margin` times the mean edge finds every pair that can be a candidate while
+    /// each particle's box stays inside its grown box, and each frame filters that list by the
+    /// exact box test. Only when some particle's box leaves its grown box is the list searched
+    /// afresh (a dense spatial hash of the triangles' boxes in cells twice the mean edge). The
+    /// result is the same pairs in the same order as a full search every frame.
     pub fn find_pairs(
         &mut self,
         x: &[Vector3<f64>],
@@ -72,96 +128,69 @@ impl SelfCollision {
         slack: f64,
     ) {
         let n = x.len();
-        let mut lo = Vec::with_capacity(n);
-        let mut hi = Vec::with_capacity(n);
+        let s = &mut self.scratch;
+        s.lo.clear();
+        s.hi.clear();
         for i in 0..n {
             let d = v[i] * dt;
             let grow = 0.5 * self.thickness + slack + 0.5 * d.norm();
             let end = x[i] + d;
-            lo.push(x[i].inf(&end).add_scalar(-grow));
-            hi.push(x[i].sup(&end).add_scalar(grow));
+            s.lo.push(x[i].inf(&end).add_scalar(-grow));
+            s.hi.push(x[i].sup(&end).add_scalar(grow));
         }
-        let mut total = 0.0;
-        for t in triangles {
-            total += (x[t[0]] - x[t[1]]).norm()
-                + (x[t[1]] - x[t[2]]).norm()
-                + (x[t[2]] - x[t[0]]).norm();
-        }
-        self.cell = (2.0 * total / (3.0 * triangles.len().max(1) as f64))
-            .max(2.0 * self.thickness)
-            .max(1e-6);
-        let inv = 1.0 / self.cell;
-        let cell_of = |p: &Vector3<f64>| [cell(p.x * inv), cell(p.y * inv), cell(p.z * inv)];
-        let mut tri_lo = Vec::with_capacity(triangles.len());
-        let mut tri_hi = Vec::with_capacity(triangles.len());
-        let mut cells: Vec<u64> = Vec::with_capacity(triangles.len() * 8);
-        let mut owner: Vec<u32> = Vec::with_capacity(triangles.len() * 8);
-        for (f, t) in triangles.iter().enumerate() {
-            let l = lo[t[0]].inf(&lo[t[1]]).inf(&lo[t[2]]);
-            let h = hi[t[0]].sup(&hi[t[1]]).sup(&hi[t[2]]);
-            let (a, b) = (cell_of(&l), cell_of(&h));
-            for cx in a[0]..=b[0] {
-                for cy in a[1]..=b[1] {
-                    for cz in a[2]..=b[2] {
-                        cells.push(key([cx, cy, cz]));
-                        owner.push(f as u32);
-                    }
-                }
+        let inside = self.reach_lo.len() == n
+            && (0..n).all(|i| {
+                let (lo, hi) = (&s.lo[i], &s.hi[i]);
+                let (l, h) = (&self.reach_lo[i], &self.reach_hi[i]);
+                lo.x >= l.x
+                    && lo.y >= l.y
+                    && lo.z >= l.z
+                    && hi.x <= h.x
+                    && hi.y <= h.y
+                    && hi.z <= h.z
+            });
+        if !inside {
+            let mut total = 0.0;
+            for t in triangles {
+                total += (x[t[0]] - x[t[1]]).norm()
+                    + (x[t[1]] - x[t[2]]).norm()
+                    + (x[t[2]] - x[t[0]]).norm();
             }
-            tri_lo.push(l);
-            tri_hi.push(h);
+            let mean_edge = total / (3.0 * triangles.len().max(1) as f64);
+            let grow = self.margin * mean_edge;
+            self.reach_lo.clear();
+            self.reach_hi.clear();
+            self.reach_lo
+                .extend(s.lo.iter().map(|l| l.add_scalar(-grow)));
+            self.reach_hi
+                .extend(s.hi.iter().map(|h| h.add_scalar(grow)));
+            let cell = (2.0 * mean_edge + 2.0 * grow)
+                .max(2.0 * self.thickness)
+                .max(1e-6);
+            search(
+                &self.neighbours,
+                &self.reach_lo,
+                &self.reach_hi,
+                triangles,
+                cell,
+                s,
+                &mut self.reach,
+            );
+            self.searches += 1;
         }
-        // A dense hash table filled by counting sort (Teschner et al. 2003): bucket b holds
-        // the triangles of every cell hashing to b, in triangle order.
-        let size = (2 * cells.len()).next_power_of_two().max(16);
-        let mask = (size - 1) as u64;
-        let mut start = vec![0u32; size + 1];
-        for &c in &cells {
-            start[(c & mask) as usize + 1] += 1;
-        }
-        for b in 0..size {
-            start[b + 1] += start[b];
-        }
-        let mut fill = start.clone();
-        let mut bucket = vec![0u32; cells.len()];
-        for (&c, &f) in cells.iter().zip(&owner) {
-            let b = (c & mask) as usize;
-            bucket[fill[b] as usize] = f;
-            fill[b] += 1;
+        let s = &mut self.scratch;
+        s.tri_lo.clear();
+        s.tri_hi.clear();
+        for t in triangles {
+            s.tri_lo.push(s.lo[t[0]].inf(&s.lo[t[1]]).inf(&s.lo[t[2]]));
+            s.tri_hi.push(s.hi[t[0]].sup(&s.hi[t[1]]).sup(&s.hi[t[2]]));
         }
         self.pairs.clear();
-        let mut seen = vec![u32::MAX; triangles.len()];
-        let mut found: Vec<u32> = Vec::new();
-        let mut near = vec![u32::MAX; n];
-        for q in 0..n {
-            let (a, b) = (cell_of(&lo[q]), cell_of(&hi[q]));
-            found.clear();
-            near[q] = q as u32;
-            for &k in &self.neighbours[q] {
-                near[k as usize] = q as u32;
+        for &(q, f) in &self.reach {
+            let (qi, fi) = (q as usize, f as usize);
+            if overlap(&s.lo[qi], &s.hi[qi], &s.tri_lo[fi], &s.tri_hi[fi]) {
+                self.pairs.push((q, f));
             }
-            for cx in a[0]..=b[0] {
-                for cy in a[1]..=b[1] {
-                    for cz in a[2]..=b[2] {
-                        let k = (key([cx, cy, cz]) & mask) as usize;
-                        for &f in &bucket[start[k] as usize..start[k + 1] as usize] {
-                            if seen[f as usize] == q as u32 {
-                                continue;
-                            }
-                            seen[f as usize] = q as u32;
-                            let (l, h) = (&tri_lo[f as usize], &tri_hi[f as usize]);
-                            let t = &triangles[f as usize];
-                            if (0..3).all(|d| lo[q][d] <= h[d] && hi[q][d] >= l[d])
-                                && t.iter().all(|&v| near[v] != q as u32)
-                            {
-                                found.push(f);
-                            }
-                        }
-                    }
-                }
-            }
-            found.sort_unstable();
-            self.pairs.extend(found.iter().map(|&f| (q as u32, f)));
         }
     }
 
@@ -214,6 +243,100 @@ impl SelfCollision {
             }
         }
         contacts
+    }
+}
+
+/// The default reuse margin of the pair list, as a fraction of the mean edge.
+pub const DEFAULT_MARGIN: f64 = 0.5;
+
+/// Every pair `(particle q, triangle f)` whose boxes overlap (a triangle's box is the union of
+/// its vertices' boxes `lo..hi`) with `q` not touching `f` nor any of its `neighbours`, by
+/// particle then triangle: a dense spatial hash of the triangles' boxes in cubes of side `cell`,
+/// filled by counting sort (Teschner et al. 2003).
+fn search(
+    neighbours: &[Vec<u32>],
+    lo: &[Vector3<f64>],
+    hi: &[Vector3<f64>],
+    triangles: &[[usize; 3]],
+    cell_size: f64,
+    s: &mut Scratch,
+    out: &mut Vec<(u32, u32)>,
+) {
+    let n = lo.len();
+    let inv = 1.0 / cell_size;
+    let cell_of = |p: &Vector3<f64>| [cell(p.x * inv), cell(p.y * inv), cell(p.z * inv)];
+    s.tri_lo.clear();
+    s.tri_hi.clear();
+    s.cells.clear();
+    s.owner.clear();
+    for (f, t) in triangles.iter().enumerate() {
+        let l = lo[t[0]].inf(&lo[t[1]]).inf(&lo[t[2]]);
+        let h = hi[t[0]].sup(&hi[t[1]]).sup(&hi[t[2]]);
+        let (a, b) = (cell_of(&l), cell_of(&h));
+        for cx in a[0]..=b[0] {
+            for cy in a[1]..=b[1] {
+                for cz in a[2]..=b[2] {
+                    s.cells.push(key([cx, cy, cz]));
+                    s.owner.push(f as u32);
+                }
+            }
+        }
+        s.tri_lo.push(l);
+        s.tri_hi.push(h);
+    }
+    // Bucket b holds the triangles of every cell hashing to b, in triangle order.
+    let size = (2 * s.cells.len()).next_power_of_two().max(16);
+    let mask = (size - 1) as u64;
+    s.start.clear();
+    s.start.resize(size + 1, 0);
+    for &c in &s.cells {
+        s.start[(c & mask) as usize + 1] += 1;
+    }
+    for b in 0..size {
+        s.start[b + 1] += s.start[b];
+    }
+    s.fill.clear();
+    s.fill.extend_from_slice(&s.start);
+    s.bucket.clear();
+    s.bucket.resize(s.cells.len(), 0);
+    for (&c, &f) in s.cells.iter().zip(&s.owner) {
+        let b = (c & mask) as usize;
+        s.bucket[s.fill[b] as usize] = f;
+        s.fill[b] += 1;
+    }
+    out.clear();
+    s.seen.clear();
+    s.seen.resize(triangles.len(), u32::MAX);
+    s.near.clear();
+    s.near.resize(n, u32::MAX);
+    for q in 0..n {
+        let (a, b) = (cell_of(&lo[q]), cell_of(&hi[q]));
+        s.found.clear();
+        s.near[q] = q as u32;
+        for &k in &neighbours[q] {
+            s.near[k as usize] = q as u32;
+        }
+        for cx in a[0]..=b[0] {
+            for cy in a[1]..=b[1] {
+                for cz in a[2]..=b[2] {
+                    let k = (key([cx, cy, cz]) & mask) as usize;
+                    for &f in &s.bucket[s.start[k] as usize..s.start[k + 1] as usize] {
+                        if s.seen[f as usize] == q as u32 {
+                            continue;
+                        }
+                        s.seen[f as usize] = q as u32;
+                        let t = &triangles[f as usize];
+                        if overlap(&lo[q], &hi[q], &s.tri_lo[f as usize], &s.tri_hi[f as usize])
+                            && t.iter().all(|&v| s.near[v] != q as u32)
+                        {
+                            s.found.push(f);
+                        }
+                    }
+                }
+            }
+        }
+        s.found.sort_unstable();
+        out.extend(s.found.iter().map(|&f| (q as u32, f)));
     }
 }
 
@@ -303,5 +426,120 @@ mod tests {
         assert_eq!(sc.candidates(), 0);
         let b = barycentric(&Vector3::new(0.25, 0.25, 1.0), &x[0], &x[1], &x[2]).unwrap();
         assert!((b[0] - 0.5).abs() < 1e-12 && (b[1] - 0.25).abs() < 1e-12);
+    }
+
+    /// Every pair whose boxes overlap, by brute force, with the 2-ring exclusion computed by
+    /// breadth-first search over the edges.
+    fn brute_force(
+        x: &[Vector3<f64>],
+        v: &[Vector3<f64>],
+        tris: &[[usize; 3]],
+        edges: &[(usize, usize)],
+        thickness: f64,
+        dt: f64,
+        slack: f64,
+    ) -> Vec<(u32, u32)> {
+        let n = x.len();
+        let mut adj = vec![Vec::new(); n];
+        for &(i, j) in edges {
+            adj[i].push(j);
+            adj[j].push(i);
+        }
+        let boxes: Vec<(Vector3<f64>, Vector3<f64>)> = (0..n)
+            .map(|i| {
+                let d = v[i] * dt;
+                let g = 0.5 * thickness + slack + 0.5 * d.norm();
+                let e = x[i] + d;
+                (x[i].inf(&e).add_scalar(-g), x[i].sup(&e).add_scalar(g))
+            })
+            .collect();
+        let mut out = Vec::new();
+        for q in 0..n {
+            let mut dist = vec![usize::MAX; n];
+            dist[q] = 0;
+            let mut frontier = vec![q];
+            for d in 1..=2 {
+                let mut next = Vec::new();
+                for &a in &frontier {
+                    for &b in &adj[a] {
+                        if dist[b] == usize::MAX {
+                            dist[b] = d;
+                            next.push(b);
+                        }
+                    }
+                }
+                frontier = next;
+            }
+            for (f, t) in tris.iter().enumerate() {
+                if t.iter().any(|&k| dist[k] != usize::MAX) {
+                    continue;
+                }
+                let l = boxes[t[0]].0.inf(&boxes[t[1]].0).inf(&boxes[t[2]].0);
+                let h = boxes[t[0]].1.sup(&boxes[t[1]].1).sup(&boxes[t[2]].1);
+                if overlap(&boxes[q].0, &boxes[q].1, &l, &h) {
+                    out.push((q as u32, f as u32));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_reused_pair_list_finds_every_pair_a_brute_force_search_finds() {
+        use crate::cloth::mesh::{grid, Mesh, Plane};
+        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (nx, ny) = (9, 7);
+        let (vtx, tri) = grid(0.4, 0.3, nx, ny, [0.0; 3], Plane::Xy).unwrap();
+        let mesh = Mesh::new(&vtx, &tri, 0.2).unwrap();
+        let edges: Vec<(usize, usize)> = mesh.edges().iter().map(|(e, _)| (e[0], e[1])).collect();
+        let (thickness, dt, slack) = (0.01, 1.0 / 120.0, 0.002);
+        let (mut total, mut frames, mut reused) = (0, 0, 0);
+        for trial in 0..12 {
+            // A sheet folded over a random line at a random height, crumpled by noise, so that
+            // layers come within reach of each other.
+            let (fold, gap) = (0.05 + 0.3 * uniform(), 0.004 + 0.03 * uniform());
+            let mut x: Vec<Vector3<f64>> = mesh
+                .rest
+                .iter()
+                .map(|p| {
+                    let mut q = *p;
+                    if q.x > fold - 0.2 {
+                        q = Vector3::new(2.0 * (fold - 0.2) - q.x, q.y, gap);
+                    }
+                    q + Vector3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5) * 0.01
+                })
+                .collect();
+            let mut v: Vec<Vector3<f64>> = (0..x.len())
+                .map(|_| Vector3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5) * 0.4)
+                .collect();
+            let mut sc = SelfCollision::new(x.len(), &edges, thickness);
+            sc.margin = [0.0, 0.25, 0.5, 1.0][trial % 4];
+            for _ in 0..25 {
+                sc.find_pairs(&x, &v, &mesh.triangles, dt, slack);
+                let expected = brute_force(&x, &v, &mesh.triangles, &edges, thickness, dt, slack);
+                assert_eq!(sc.pairs(), &expected[..], "trial {trial}");
+                total += expected.len();
+                frames += 1;
+                // Small moves (the list is reused) and now and then a large one (searched afresh).
+                let scale = if uniform() < 0.2 { 0.03 } else { 0.002 };
+                for (p, w) in x.iter_mut().zip(v.iter_mut()) {
+                    *w += Vector3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5) * 0.2;
+                    *p += *w * dt
+                        + Vector3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5) * scale;
+                }
+            }
+            reused += 25 - sc.searches();
+        }
+        assert!(total > 1000, "too few pairs to test anything: {total}");
+        assert!(
+            reused > frames / 4,
+            "the list was hardly reused: {reused} of {frames}"
+        );
     }
 }

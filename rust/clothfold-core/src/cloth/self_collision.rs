@@ -33,6 +33,8 @@ pub struct SelfCollision {
 struct Scratch {
     lo: Vec<Vector3<f64>>,
     hi: Vec<Vector3<f64>>,
+    query_lo: Vec<Vector3<f64>>,
+    query_hi: Vec<Vector3<f64>>,
     tri_lo: Vec<Vector3<f64>>,
     tri_hi: Vec<Vector3<f64>>,
     cells: Vec<u64>,
@@ -129,15 +131,7 @@ impl SelfCollision {
     ) {
         let n = x.len();
         let s = &mut self.scratch;
-        s.lo.clear();
-        s.hi.clear();
-        for i in 0..n {
-            let d = v[i] * dt;
-            let grow = 0.5 * self.thickness + slack + 0.5 * d.norm();
-            let end = x[i] + d;
-            s.lo.push(x[i].inf(&end).add_scalar(-grow));
-            s.hi.push(x[i].sup(&end).add_scalar(grow));
-        }
+        relative_boxes(x, v, dt, 0.5 * self.thickness + slack, &mut s.lo, &mut s.hi);
         let inside = self.reach_lo.len() == n
             && (0..n).all(|i| {
                 let (lo, hi) = (&s.lo[i], &s.hi[i]);
@@ -164,18 +158,16 @@ impl SelfCollision {
                 .extend(s.lo.iter().map(|l| l.add_scalar(-grow)));
             self.reach_hi
                 .extend(s.hi.iter().map(|h| h.add_scalar(grow)));
-            let cell = (2.0 * mean_edge + 2.0 * grow)
-                .max(2.0 * self.thickness)
-                .max(1e-6);
-            search(
-                &self.neighbours,
-                &self.reach_lo,
-                &self.reach_hi,
-                triangles,
-                cell,
-                s,
-                &mut self.reach,
-            );
+            // Two boxes grown by `grow` overlap exactly when the particle's, grown by twice
+            // that, overlaps the triangle's own: the triangles are hashed tight.
+            s.query_lo.clear();
+            s.query_hi.clear();
+            s.query_lo
+                .extend(s.lo.iter().map(|l| l.add_scalar(-2.0 * grow)));
+            s.query_hi
+                .extend(s.hi.iter().map(|h| h.add_scalar(2.0 * grow)));
+            let cell = (CELL * mean_edge).max(2.0 * self.thickness).max(1e-6);
+            search(&self.neighbours, triangles, cell, s, &mut self.reach);
             self.searches += 1;
         }
         let s = &mut self.scratch;
@@ -249,26 +241,72 @@ impl SelfCollision {
 /// The default reuse margin of the pair list, as a fraction of the mean edge.
 pub const DEFAULT_MARGIN: f64 = 0.5;
 
-/// Every pair `(particle q, triangle f)` whose boxes overlap (a triangle's box is the union of
-/// its vertices' boxes `lo..hi`) with `q` not touching `f` nor any of its `neighbours`, by
-/// particle then triangle: a dense spatial hash of the triangles' boxes in cubes of side `cell`,
-/// filled by counting sort (Teschner et al. 2003).
+/// The side of the spatial hash's cells, in mean edges.
+const CELL: f64 = 2.0;
+
+/// Each particle's box for the coming `dt` in the frame of the cloth's mean position and mean
+/// velocity: its straight-line motion relative to the mean over `dt`, grown by half that motion
+/// (for acceleration) and `grow`. Overlaps are unchanged by a common translation, and whether
+/// two points come close over `dt` is unchanged by a common velocity, so these boxes are as
+/// conservative as boxes in the world frame, but a cloth falling or carried as a whole keeps
+/// them small and still.
+fn relative_boxes(
+    x: &[Vector3<f64>],
+    v: &[Vector3<f64>],
+    dt: f64,
+    grow: f64,
+    lo: &mut Vec<Vector3<f64>>,
+    hi: &mut Vec<Vector3<f64>>,
+) {
+    let n = x.len().max(1) as f64;
+    let xc = x.iter().fold(Vector3::zeros(), |a, p| a + p) / n;
+    let vc = v.iter().fold(Vector3::zeros(), |a, p| a + p) / n;
+    lo.clear();
+    hi.clear();
+    for (p, w) in x.iter().zip(v) {
+        let d = (w - vc) * dt;
+        let g = grow + 0.5 * d.norm();
+        let start = p - xc;
+        let end = start + d;
+        lo.push(start.inf(&end).add_scalar(-g));
+        hi.push(start.sup(&end).add_scalar(g));
+    }
+}
+
+/// Every pair `(particle q, triangle f)` whose query box `s.query_lo..s.query_hi` overlaps the
+/// triangle's box (the union of its vertices' boxes `s.lo..s.hi`) with `q` not touching `f` nor
+/// any of its `neighbours`, by particle then triangle: a dense spatial hash of the triangles'
+/// boxes in cubes of side `cell_size`, filled by counting sort (Teschner et al. 2003).
 fn search(
     neighbours: &[Vec<u32>],
-    lo: &[Vector3<f64>],
-    hi: &[Vector3<f64>],
     triangles: &[[usize; 3]],
     cell_size: f64,
     s: &mut Scratch,
     out: &mut Vec<(u32, u32)>,
 ) {
+    let Scratch {
+        lo,
+        hi,
+        query_lo,
+        query_hi,
+        tri_lo,
+        tri_hi,
+        cells,
+        owner,
+        start,
+        fill,
+        bucket,
+        seen,
+        near,
+        found,
+    } = s;
     let n = lo.len();
     let inv = 1.0 / cell_size;
     let cell_of = |p: &Vector3<f64>| [cell(p.x * inv), cell(p.y * inv), cell(p.z * inv)];
-    s.tri_lo.clear();
-    s.tri_hi.clear();
-    s.cells.clear();
-    s.owner.clear();
+    tri_lo.clear();
+    tri_hi.clear();
+    cells.clear();
+    owner.clear();
     for (f, t) in triangles.iter().enumerate() {
         let l = lo[t[0]].inf(&lo[t[1]]).inf(&lo[t[2]]);
         let h = hi[t[0]].sup(&hi[t[1]]).sup(&hi[t[2]]);
@@ -276,67 +314,68 @@ fn search(
         for cx in a[0]..=b[0] {
             for cy in a[1]..=b[1] {
                 for cz in a[2]..=b[2] {
-                    s.cells.push(key([cx, cy, cz]));
-                    s.owner.push(f as u32);
+                    cells.push(key([cx, cy, cz]));
+                    owner.push(f as u32);
                 }
             }
         }
-        s.tri_lo.push(l);
-        s.tri_hi.push(h);
+        tri_lo.push(l);
+        tri_hi.push(h);
     }
     // Bucket b holds the triangles of every cell hashing to b, in triangle order.
-    let size = (2 * s.cells.len()).next_power_of_two().max(16);
+    let size = (2 * cells.len()).next_power_of_two().max(16);
     let mask = (size - 1) as u64;
-    s.start.clear();
-    s.start.resize(size + 1, 0);
-    for &c in &s.cells {
-        s.start[(c & mask) as usize + 1] += 1;
+    start.clear();
+    start.resize(size + 1, 0);
+    for &c in cells.iter() {
+        start[(c & mask) as usize + 1] += 1;
     }
     for b in 0..size {
-        s.start[b + 1] += s.start[b];
+        start[b + 1] += start[b];
     }
-    s.fill.clear();
-    s.fill.extend_from_slice(&s.start);
-    s.bucket.clear();
-    s.bucket.resize(s.cells.len(), 0);
-    for (&c, &f) in s.cells.iter().zip(&s.owner) {
+    fill.clear();
+    fill.extend_from_slice(start);
+    bucket.clear();
+    bucket.resize(cells.len(), 0);
+    for (&c, &f) in cells.iter().zip(owner.iter()) {
         let b = (c & mask) as usize;
-        s.bucket[s.fill[b] as usize] = f;
-        s.fill[b] += 1;
+        bucket[fill[b] as usize] = f;
+        fill[b] += 1;
     }
     out.clear();
-    s.seen.clear();
-    s.seen.resize(triangles.len(), u32::MAX);
-    s.near.clear();
-    s.near.resize(n, u32::MAX);
+    seen.clear();
+    seen.resize(triangles.len(), u32::MAX);
+    near.clear();
+    near.resize(n, u32::MAX);
     for q in 0..n {
-        let (a, b) = (cell_of(&lo[q]), cell_of(&hi[q]));
-        s.found.clear();
-        s.near[q] = q as u32;
+        let (ql, qh) = (&query_lo[q], &query_hi[q]);
+        let (a, b) = (cell_of(ql), cell_of(qh));
+        found.clear();
+        near[q] = q as u32;
         for &k in &neighbours[q] {
-            s.near[k as usize] = q as u32;
+            near[k as usize] = q as u32;
         }
         for cx in a[0]..=b[0] {
             for cy in a[1]..=b[1] {
                 for cz in a[2]..=b[2] {
                     let k = (key([cx, cy, cz]) & mask) as usize;
-                    for &f in &s.bucket[s.start[k] as usize..s.start[k + 1] as usize] {
-                        if s.seen[f as usize] == q as u32 {
+                    for &f in &bucket[start[k] as usize..start[k + 1] as usize] {
+                        let fi = f as usize;
+                        if seen[fi] == q as u32 {
                             continue;
                         }
-                        s.seen[f as usize] = q as u32;
-                        let t = &triangles[f as usize];
-                        if overlap(&lo[q], &hi[q], &s.tri_lo[f as usize], &s.tri_hi[f as usize])
-                            && t.iter().all(|&v| s.near[v] != q as u32)
+                        seen[fi] = q as u32;
+                        if overlap(ql, qh, &tri_lo[fi], &tri_hi[fi])
+                            && triangles[fi].iter().all(|&v| near[v] != q as u32)
                         {
-                            s.found.push(f);
+                            found.push(f);
                         }
                     }
                 }
             }
         }
-        s.found.sort_unstable();
-        out.extend(s.found.iter().map(|&f| (q as u32, f)));
+        found.sort_unstable();
+        out.extend(found.iter().map(|&f| (q as u32, f)));
     }
 }
 
@@ -445,12 +484,15 @@ mod tests {
             adj[i].push(j);
             adj[j].push(i);
         }
+        // The boxes of the motion relative to the mean.
+        let xc: Vector3<f64> = x.iter().sum::<Vector3<f64>>() / n as f64;
+        let vc: Vector3<f64> = v.iter().sum::<Vector3<f64>>() / n as f64;
         let boxes: Vec<(Vector3<f64>, Vector3<f64>)> = (0..n)
             .map(|i| {
-                let d = v[i] * dt;
+                let d = (v[i] - vc) * dt;
                 let g = 0.5 * thickness + slack + 0.5 * d.norm();
-                let e = x[i] + d;
-                (x[i].inf(&e).add_scalar(-g), x[i].sup(&e).add_scalar(g))
+                let (a, e) = (x[i] - xc, x[i] - xc + d);
+                (a.inf(&e).add_scalar(-g), a.sup(&e).add_scalar(g))
             })
             .collect();
         let mut out = Vec::new();

@@ -168,9 +168,12 @@ pub fn tethers(
 pub fn project_tethers(tethers: &[Tether], p: &mut [Vector3<f64>]) {
     for t in tethers {
         let e = p[t.particle] - p[t.anchor];
-        let l = e.norm();
-        if l > t.limit {
-            p[t.particle] = p[t.anchor] + e * (t.limit / l);
+        let l2 = e.norm_squared();
+        if l2 > t.limit * t.limit {
+            let l = l2.sqrt();
+            if l > t.limit {
+                p[t.particle] = p[t.anchor] + e * (t.limit / l);
+            }
         }
     }
 }

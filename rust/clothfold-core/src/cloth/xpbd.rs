@@ -6,45 +6,54 @@ use crate::cloth::attachments::{project_tethers, Tether};
 use crate::cloth::integrator::{Collide, State, Substep};
 use crate::cloth::springs::Spring;
 
-/// The springs as XPBD constraints for a fixed step `h`, structure of arrays.
+/// One spring as an XPBD constraint, packed so that a sweep reads one record per spring.
+#[derive(Debug, Clone, Copy)]
+struct Record {
+    i: u32,
+    j: u32,
+    rest: f64,
+    /// Damping γ = α̃ β̃ / h = c / (k h), c the spring's damping coefficient.
+    damping: f64,
+    /// `1 / ((1 + γ)(w_i + w_j) + α̃)` for the current inverse masses, 0 when both are held.
+    inv_denominator: f64,
+}
+
+/// The springs as XPBD constraints for a fixed step `h`.
 pub struct Constraints {
-    ends: Vec<[u32; 2]>,
-    rest: Vec<f64>,
+    records: Vec<Record>,
     /// Time-scaled compliance α̃ = 1 / (k h²).
     compliance: Vec<f64>,
-    /// Damping γ = α̃ β̃ / h = c / (k h), c the spring's damping coefficient.
-    damping: Vec<f64>,
-    /// `1 / ((1 + γ)(w_i + w_j) + α̃)` for the current inverse masses, 0 when both are held.
-    inv_denominator: Vec<f64>,
 }
 
 impl Constraints {
     /// Prepares `springs` for step length `h`.
     pub fn new(springs: &[Spring], h: f64) -> Constraints {
         Constraints {
-            ends: springs.iter().map(|s| [s.i as u32, s.j as u32]).collect(),
-            rest: springs.iter().map(|s| s.rest).collect(),
+            records: springs
+                .iter()
+                .map(|s| Record {
+                    i: s.i as u32,
+                    j: s.j as u32,
+                    rest: s.rest,
+                    damping: s.damping / (s.stiffness * h),
+                    inv_denominator: 0.0,
+                })
+                .collect(),
             compliance: springs
                 .iter()
                 .map(|s| 1.0 / (s.stiffness * h * h))
                 .collect(),
-            damping: springs
-                .iter()
-                .map(|s| s.damping / (s.stiffness * h))
-                .collect(),
-            inv_denominator: vec![0.0; springs.len()],
         }
     }
 
     /// Updates the cached denominators for inverse masses `w` (call when grasps change).
     pub fn set_inverse_masses(&mut self, w: &[f64]) {
-        for c in 0..self.rest.len() {
-            let [i, j] = self.ends[c];
-            let wsum = w[i as usize] + w[j as usize];
-            self.inv_denominator[c] = if wsum == 0.0 {
+        for (r, &alpha) in self.records.iter_mut().zip(&self.compliance) {
+            let wsum = w[r.i as usize] + w[r.j as usize];
+            r.inv_denominator = if wsum == 0.0 {
                 0.0
             } else {
-                1.0 / ((1.0 + self.damping[c]) * wsum + self.compliance[c])
+                1.0 / ((1.0 + r.damping) * wsum + alpha)
             };
         }
     }
@@ -97,21 +106,19 @@ pub fn step(
     }
     let (p, x_prev) = (&mut scratch.p, &scratch.x_prev);
     let w = sub.inv_mass;
-    for c in 0..constraints.rest.len() {
-        let inv_denominator = constraints.inv_denominator[c];
-        if inv_denominator == 0.0 {
+    for r in &constraints.records {
+        if r.inv_denominator == 0.0 {
             continue;
         }
-        let [i, j] = constraints.ends[c];
-        let (i, j) = (i as usize, j as usize);
+        let (i, j) = (r.i as usize, r.j as usize);
         let d = p[j] - p[i];
         let l = d.norm();
         if l == 0.0 {
             continue;
         }
-        let n = d / l;
+        let n = d * (1.0 / l);
         let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
-        let dl = -(l - constraints.rest[c] + constraints.damping[c] * relative) * inv_denominator;
+        let dl = -(l - r.rest + r.damping * relative) * r.inv_denominator;
         p[i] -= n * (w[i] * dl);
         p[j] += n * (w[j] * dl);
     }

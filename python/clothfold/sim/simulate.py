@@ -17,12 +17,16 @@ from clothfold.sim.scene import Grasp, Scene
 
 __all__ = ["DEFAULT_SUBSTEPS", "SimResult", "SimState", "SimStats", "simulate", "simulate_many"]
 
-Integrator = Literal["xpbd", "symplectic_euler"]
+Integrator = Literal["xpbd", "symplectic_euler", "pd"]
 Record = Literal["markers", "positions", "velocities"]
 
 #: Substeps per output frame when none are given: XPBD at 120 Hz needs few (chosen by the
-#: benchmark's strain criterion, see the README, cloth simulator section); the explicit reference needs many.
-DEFAULT_SUBSTEPS: dict[str, int] = {"xpbd": 8, "symplectic_euler": 200}
+#: benchmark's strain criterion, see the README, cloth simulator section); the explicit reference needs many;
+#: projective dynamics (implicit) is stable at one, but needs a few for the strain criterion.
+DEFAULT_SUBSTEPS: dict[str, int] = {"xpbd": 8, "symplectic_euler": 200, "pd": 2}
+
+#: Local-global iterations per substep of projective dynamics when none are given.
+DEFAULT_ITERATIONS = 10
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +90,7 @@ def _spec(
     long_range_attachments: bool,
     max_speed: float,
     state: SimState | None,
+    iterations: int = DEFAULT_ITERATIONS,
 ) -> dict[str, Any]:
     if not isinstance(cloth, Cloth):
         raise InvalidArgumentError("cloth: must be a clothfold.sim.Cloth", "cloth")
@@ -105,7 +110,10 @@ def _spec(
     steps = DEFAULT_SUBSTEPS[integrator] if substeps is None else substeps
     if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
         raise InvalidArgumentError(f"substeps: must be an int >= 1, got {substeps!r}", "substeps")
+    if isinstance(iterations, bool) or not isinstance(iterations, int | np.integer) or iterations < 1:
+        raise InvalidArgumentError(f"iterations: must be an int >= 1, got {iterations!r}", "iterations")
     options: dict[str, Any] = {
+        "iterations": int(iterations),
         "duration": duration,
         "frame_rate": frame_rate,
         "substeps": int(steps),
@@ -158,14 +166,17 @@ def simulate(
     long_range_attachments: bool = True,
     max_speed: float = 100.0,
     state: SimState | None = None,
+    iterations: int = DEFAULT_ITERATIONS,
 ) -> SimResult:
     """Simulates ``cloth`` in ``scene`` for ``duration`` seconds, output at ``frame_rate``.
 
     Frames are at ``k / frame_rate`` for ``k = 0 .. floor(duration * frame_rate)`` (so ``times``
     starts at 0), each split into ``substeps`` steps of the chosen integrator: ``"xpbd"`` (the
     production method: XPBD with one sweep per substep and long-range attachments to the held
-    particles) or ``"symplectic_euler"`` (the explicit reference, for validation; needs many
-    substeps). ``velocity_damping`` is a global rate (1/s), 0 by default. ``state`` starts from
+    particles), ``"symplectic_euler"`` (the explicit reference, for validation; needs many
+    substeps) or ``"pd"`` (projective dynamics, Liu et al. 2013: implicit Euler by ``iterations``
+    local-global iterations per substep with a prefactored sparse Cholesky; it ignores the
+    springs' damping coefficients, its implicit step dissipates more). ``velocity_damping`` is a global rate (1/s), 0 by default. ``state`` starts from
     a previous run's ``final`` instead of the rest shape at rest.
 
     The native core runs with the GIL released. A state that turns non-finite, or a particle
@@ -194,6 +205,7 @@ def simulate(
         long_range_attachments,
         max_speed,
         state,
+        iterations,
     )
     return _result(_core.simulate(spec))
 
@@ -231,6 +243,7 @@ def _spec_from_kwargs(cloth: Cloth, args: dict[str, Any], k: int) -> dict[str, A
         "long_range_attachments": True,
         "max_speed": 100.0,
         "state": None,
+        "iterations": DEFAULT_ITERATIONS,
     }
     unknown = set(args) - set(defaults)
     if unknown:
@@ -250,4 +263,5 @@ def _spec_from_kwargs(cloth: Cloth, args: dict[str, Any], k: int) -> dict[str, A
         a["long_range_attachments"],
         a["max_speed"],
         a["state"],
+        a["iterations"],
     )

@@ -23,6 +23,7 @@ fn options(duration: f64) -> Options {
         integrator: Integrator::Xpbd,
         velocity_damping: 0.0,
         long_range_attachments: true,
+        iterations: 10,
         max_speed: 100.0,
         markers: Vec::new(),
         record_positions: true,

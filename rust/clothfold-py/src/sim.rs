@@ -344,6 +344,14 @@ fn job(spec: &Bound<'_, PyAny>) -> PyResult<Job> {
         integrator: Integrator::parse(&item(&od, "integrator")?.extract::<String>()?).py_err()?,
         velocity_damping: real(&od, "velocity_damping")?,
         long_range_attachments: flag(&od, "long_range_attachments")?,
+        iterations: match od.get_item("iterations")? {
+            Some(v) if !v.is_none() => count(
+                "iterations",
+                v.extract::<i64>()
+                    .map_err(|_| to_py(Error::invalid("iterations", "must be an int")))?,
+            )?,
+            _ => 10,
+        },
         max_speed: real(&od, "max_speed")?,
         markers,
         record_positions: flag(&od, "record_positions")?,

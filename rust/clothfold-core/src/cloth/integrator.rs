@@ -13,17 +13,21 @@ pub enum Integrator {
     /// Explicit symplectic (semi-implicit) Euler on the force model: the reference for
     /// validation; needs steps well below the springs' period.
     SymplecticEuler,
+    /// Projective dynamics / fast mass-spring (Liu et al. 2013): implicit Euler by local–global
+    /// iterations with a prefactored sparse Cholesky ([`crate::cloth::pd`]).
+    ProjectiveDynamics,
 }
 
 impl Integrator {
-    /// Parses `"xpbd"` or `"symplectic_euler"`.
+    /// Parses `"xpbd"`, `"symplectic_euler"` or `"pd"`.
     pub fn parse(name: &str) -> Result<Integrator> {
         match name {
             "xpbd" => Ok(Integrator::Xpbd),
             "symplectic_euler" => Ok(Integrator::SymplecticEuler),
+            "pd" => Ok(Integrator::ProjectiveDynamics),
             other => Err(Error::invalid(
                 "integrator",
-                format!("must be 'xpbd' or 'symplectic_euler', got {other:?}"),
+                format!("must be 'xpbd', 'symplectic_euler' or 'pd', got {other:?}"),
             )),
         }
     }

@@ -5,11 +5,13 @@
 pub mod aero;
 pub mod attachments;
 pub mod contact;
+pub mod envelope;
 pub mod grasp;
 pub mod integrator;
 pub mod markers;
 pub mod mesh;
 pub mod obstacles;
+pub mod pd;
 pub mod self_collision;
 pub mod simulate;
 pub mod springs;

@@ -15,7 +15,7 @@ use crate::cloth::mesh::Mesh;
 use crate::cloth::obstacles::{Obstacle, Obstacles};
 use crate::cloth::self_collision::SelfCollision;
 use crate::cloth::springs::{Spring, SpringKind};
-use crate::cloth::{symplectic, xpbd};
+use crate::cloth::{pd, symplectic, xpbd};
 use crate::error::{Error, Result};
 
 /// The cloth: its mesh, its springs and its thickness.
@@ -60,6 +60,8 @@ pub struct Options {
     pub velocity_damping: f64,
     /// Whether XPBD adds long-range attachments to held particles.
     pub long_range_attachments: bool,
+    /// Local–global iterations per substep of projective dynamics (ignored by the others).
+    pub iterations: usize,
     /// Speed (m/s) beyond which the simulation is declared exploded.
     pub max_speed: f64,
     /// Markers to record every frame.
@@ -142,6 +144,12 @@ fn validate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> Resu
         return Err(Error::invalid(
             "substeps",
             format!("must be in 1..=100000, got {}", o.substeps),
+        ));
+    }
+    if o.iterations == 0 || o.iterations > 10_000 {
+        return Err(Error::invalid(
+            "iterations",
+            format!("must be in 1..=10000, got {}", o.iterations),
         ));
     }
     if !(o.velocity_damping.is_finite()
@@ -280,6 +288,15 @@ pub fn simulate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> 
     let mut external = vec![Vector3::zeros(); n];
     let mut inv_mass: Vec<f64> = mesh.mass.iter().map(|m| 1.0 / m).collect();
     constraints.set_inverse_masses(&inv_mass);
+    let mut projective = match o.integrator {
+        Integrator::ProjectiveDynamics => Some(pd::Solver::new(
+            &cloth.springs,
+            &mesh.mass,
+            h,
+            o.iterations,
+        )?),
+        _ => None,
+    };
     let mut offsets: Vec<Vec<Vector3<f64>>> = grasps
         .iter()
         .map(|g| vec![Vector3::zeros(); g.particles.len()])
@@ -392,6 +409,9 @@ pub fn simulate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> 
                     }
                 }
                 constraints.set_inverse_masses(&inv_mass);
+                if let Some(solver) = &mut projective {
+                    solver.set_inverse_masses(&inv_mass)?;
+                }
                 tether_list = if o.long_range_attachments && o.integrator == Integrator::Xpbd {
                     tethers(&adj, &mesh.rest, &anchors, straight)
                 } else {
@@ -465,6 +485,11 @@ pub fn simulate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> 
                     &mut scratch,
                     &mut collide,
                 ),
+                Integrator::ProjectiveDynamics => {
+                    if let Some(solver) = &mut projective {
+                        pd::step(solver, &step, &mut state, &mut scratch, &mut collide);
+                    }
+                }
             }
             if last {
                 contacts = c_count;

@@ -8,12 +8,18 @@ seconds per simulated second (process time of the one thread doing the work, so 
 on a shared machine do not inflate it), the substeps found, the strain, and each peer's ratio
 to ours.
 
-Peers: a vectorised numpy mass-spring with symplectic Euler (the same springs and masses as
-ours), and PyBullet's btSoftBody cloth (mass-spring soft body, anchors at the two corners, a
-plane). MuJoCo and Warp/Newton are not installed here and are not run. Everything runs on one
-core (``RAYON_NUM_THREADS=1``; one simulation at a time, so ours is single-threaded anyway).
+Ours is run twice: XPBD (the default integrator) and projective dynamics (``integrator="pd"``,
+10 local-global iterations per substep), both with air drag and self-collision on. Peers: a
+vectorised numpy mass-spring with symplectic Euler (the same springs and masses as ours), and
+PyBullet's btSoftBody cloth (mass-spring soft body, anchors at the two corners, a plane). MuJoCo
+and Warp/Newton are not installed here and are not run. Everything runs on one core
+(``RAYON_NUM_THREADS=1``; one simulation at a time, so ours is single-threaded anyway).
 
-Usage: ``python benches/sim_bench.py [--sizes 16 32 64]``
+The substep search of each simulator starts at the count it needed at the previous (smaller)
+size: the substeps a criterion needs do not fall as the mesh gets finer. A second table gives
+the growth of cost with N: the factor from each size to the next (N x4).
+
+Usage: ``python benches/sim_bench.py [--sizes 16 32 64 [128]]`` (128 runs ours only).
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ import numpy as np
 
 os.environ.setdefault("RAYON_NUM_THREADS", "1")
 
+from clothfold.exceptions import SimulationError
 from clothfold.sim import Air, Cloth, Grasp, Scene, Table, simulate
 
 SIDE, MASS, HEIGHT, DURATION, RATE = 0.5, 0.05, 0.4, 5.0, 120.0
@@ -48,12 +55,17 @@ def strain(cloth: Cloth, x: np.ndarray) -> float:
 # --- ours -------------------------------------------------------------------------------------
 
 
-def run_ours(n: int, substeps: int, duration: float) -> tuple[float, float, float]:
+def run_ours(n: int, substeps: int, duration: float, integrator: str = "xpbd") -> tuple[float, float, float]:
     cloth = towel(n)
     hold = [Grasp([0], cloth.positions[[0]]), Grasp([n - 1], cloth.positions[[n - 1]])]
     scene = Scene(table=Table(top=0.0, friction=0.5), air=Air(), self_collision=True)
     start = time.process_time()
-    r = simulate(cloth, scene, hold, duration=duration, substeps=substeps, record=("positions",))
+    try:
+        r = simulate(
+            cloth, scene, hold, duration=duration, substeps=substeps, record=("positions",), integrator=integrator
+        )  # type: ignore[arg-type]
+    except SimulationError:
+        return (time.process_time() - start) / duration, np.inf, np.inf
     cpu = time.process_time() - start
     assert r.positions is not None
     depth = float(-(r.positions[:, :, 2].min()))
@@ -61,6 +73,10 @@ def run_ours(n: int, substeps: int, duration: float) -> tuple[float, float, floa
 
 
 # --- numpy symplectic Euler -----------------------------------------------------------------
+
+
+def run_pd(n: int, substeps: int, duration: float) -> tuple[float, float, float]:
+    return run_ours(n, substeps, duration, "pd")
 
 
 def run_numpy(n: int, substeps: int, duration: float) -> tuple[float, float, float]:
@@ -162,14 +178,22 @@ def run_pybullet(n: int, substeps: int, duration: float) -> tuple[float, float, 
         p.disconnect(client)
 
 
+Found = tuple[int, float, float, float]
+
+
 def fewest_substeps(
     run: Callable[[int, int, float], tuple[float, float, float]], n: int, candidates: list[int], duration: float
-) -> tuple[int, float, float, float] | None:
+) -> Found | None:
     for s in candidates:
         cost, worst, depth = run(n, s, duration)
         if worst < STRAIN_LIMIT and depth < DEPTH_LIMIT:
             return s, cost, worst, depth
     return None
+
+
+def from_previous(candidates: list[int], previous: Found | None) -> list[int]:
+    """The candidates from the count found at the previous size on."""
+    return [s for s in candidates if previous is None or s >= previous[0]]
 
 
 def main() -> None:
@@ -179,34 +203,58 @@ def main() -> None:
     steps = [1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 48, 64]
     explicit = [10, 15, 20, 30, 40, 60, 80, 120, 160, 240, 320, 480, 640, 960, 1280, 1920, 2560]
     rows = []
-    for n in args.sizes:
-        ours = fewest_substeps(run_ours, n, steps, DURATION)
+    last: dict[str, Found | None] = {"xpbd": None, "pd": None, "numpy": None, "bullet": None}
+    for n in sorted(args.sizes):
+        ours = fewest_substeps(run_ours, n, from_previous(steps, last["xpbd"]), DURATION)
+        pd = fewest_substeps(run_pd, n, from_previous(steps, last["pd"]), DURATION) if n <= 64 else None
         # The explicit peer needs hundreds of substeps beyond 16^2: it is timed over a shorter
         # run there (marked in the table), as is PyBullet, which is not run at 64^2 at all.
         peer_duration = {16: DURATION, 32: 1.0}.get(n, 0.1)
-        numpy_peer = fewest_substeps(run_numpy, n, explicit, peer_duration)
-        bullet = fewest_substeps(run_pybullet, n, steps + [96, 128], min(peer_duration, DURATION)) if n <= 32 else None
-        rows.append((n, ours, numpy_peer, bullet, peer_duration))
-    print(f"{'size':>6} | {'clothfold xpbd':>28} | {'numpy symplectic Euler':>34} | {'pybullet btSoftBody':>34}")
+        numpy_peer = (
+            fewest_substeps(run_numpy, n, from_previous(explicit, last["numpy"]), peer_duration) if n <= 64 else None
+        )
+        bullet = (
+            fewest_substeps(run_pybullet, n, from_previous(steps + [96, 128], last["bullet"]), peer_duration)
+            if n <= 32
+            else None
+        )
+        last = {"xpbd": ours, "pd": pd, "numpy": numpy_peer, "bullet": bullet}
+        rows.append((n, ours, pd, numpy_peer, bullet, peer_duration))
+        print(f"  measured {n}^2", flush=True)
     head = "s/s  substeps strain  ratio"
-    print(f"{'':>6} | {'s/s  substeps strain':>28} | {head:>34} | {head:>34}")
+    print(
+        f"{'size':>6} | {'clothfold xpbd':>28} | {'clothfold pd (10 it)':>34} | "
+        f"{'numpy symplectic Euler':>34} | {'pybullet btSoftBody':>34}"
+    )
+    print(f"{'':>6} | {'s/s  substeps strain':>28} | {head:>34} | {head:>34} | {head:>34}")
 
-    def cell(r: tuple[int, float, float, float] | None, base: float | None, note: str = "") -> str:
+    def cell(r: Found | None, base: float | None, note: str = "") -> str:
         if r is None:
             return f"{'not stable / not run' + note:>34}"
         s, cost, worst, _ = r
         ratio = f"{cost / base:7.1f}x" if base else ""
         return f"{cost:8.4f} {s:5d} {worst:7.3f} {ratio:>8}{note}"
 
-    for n, ours, numpy_peer, bullet, peer_duration in rows:
+    for n, ours, pd, numpy_peer, bullet, peer_duration in rows:
         base = ours[1] if ours else None
         note = f" ({peer_duration:g}s)" if peer_duration < DURATION else ""
         mine = f"{ours[1]:8.4f} {ours[0]:5d} {ours[2]:7.3f}" if ours else "not stable"
-        print(f"{n:>4}^2 | {mine:>28} | {cell(numpy_peer, base, note):>34} | {cell(bullet, base, note):>34}")
+        print(
+            f"{n:>4}^2 | {mine:>28} | {cell(pd, base):>34} | {cell(numpy_peer, base, note):>34} | "
+            f"{cell(bullet, base, note):>34}"
+        )
     print(
         "floors (issue 3): <= 0.01 s/s at 16^2, <= 0.09 at 32^2, <= 0.5 at 64^2; "
         "MuJoCo and Warp/Newton: not installed, not run; pybullet at 64^2 not run (issue: 20.2 s/s)"
     )
+    print()
+    print("growth of cost with N (factor from the previous size, N x4; substeps in brackets)")
+    print(f"{'size':>6} | {'xpbd':>14} | {'pd':>14} | {'numpy':>14} | {'pybullet':>14}")
+    for (n, *now), (_, *before) in zip(rows[1:], rows[:-1], strict=True):
+        cells = []
+        for a, b in zip(now[:4], before[:4], strict=True):
+            cells.append(f"{a[1] / b[1]:7.1f}x [{a[0]:>3}]" if a and b else f"{'-':>14}")
+        print(f"{n:>4}^2 | " + " | ".join(f"{c:>14}" for c in cells))
 
 
 if __name__ == "__main__":

@@ -165,6 +165,7 @@ pub fn tethers(
 
 /// Projects particles that are beyond their tether back onto the sphere around the anchor
 /// (anchors are held, so only the free particle moves).
+#[inline(never)]
 pub fn project_tethers(tethers: &[Tether], p: &mut [Vector3<f64>]) {
     for t in tethers {
         let e = p[t.particle] - p[t.anchor];

@@ -183,9 +183,15 @@ pub fn step(
     }
     collide(p, &scratch.x_prev);
     let inv_h = 1.0 / h;
-    for i in 0..state.x.len() {
-        state.v[i] = (p[i] - scratch.x_prev[i]) * inv_h;
-        state.x[i] = p[i];
+    for (((x, v), p), x_prev) in state
+        .x
+        .iter_mut()
+        .zip(state.v.iter_mut())
+        .zip(p.iter())
+        .zip(&scratch.x_prev)
+    {
+        *v = (p - x_prev) * inv_h;
+        *x = *p;
     }
 }
 

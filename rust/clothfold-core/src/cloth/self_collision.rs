@@ -166,7 +166,19 @@ impl SelfCollision {
                 .extend(s.lo.iter().map(|l| l.add_scalar(-2.0 * grow)));
             s.query_hi
                 .extend(s.hi.iter().map(|h| h.add_scalar(2.0 * grow)));
-            let cell = (CELL * mean_edge).max(2.0 * self.thickness).max(1e-6);
+            // Cells near the size of the query boxes (fast-moving cloth sweeps long boxes),
+            // never below CELL mean edges.
+            let extent = s
+                .query_lo
+                .iter()
+                .zip(&s.query_hi)
+                .map(|(l, h)| (h - l).max())
+                .sum::<f64>()
+                / n.max(1) as f64;
+            let cell = (CELL * mean_edge)
+                .max(extent)
+                .max(2.0 * self.thickness)
+                .max(1e-6);
             search(&self.neighbours, triangles, cell, s, &mut self.reach);
             self.searches += 1;
         }
@@ -250,6 +262,7 @@ const CELL: f64 = 2.0;
 /// two points come close over `dt` is unchanged by a common velocity, so these boxes are as
 /// conservative as boxes in the world frame, but a cloth falling or carried as a whole keeps
 /// them small and still.
+#[inline(never)]
 fn relative_boxes(
     x: &[Vector3<f64>],
     v: &[Vector3<f64>],
@@ -277,6 +290,7 @@ fn relative_boxes(
 /// triangle's box (the union of its vertices' boxes `s.lo..s.hi`) with `q` not touching `f` nor
 /// any of its `neighbours`, by particle then triangle: a dense spatial hash of the triangles'
 /// boxes in cubes of side `cell_size`, filled by counting sort (Teschner et al. 2003).
+#[inline(never)]
 fn search(
     neighbours: &[Vec<u32>],
     triangles: &[[usize; 3]],

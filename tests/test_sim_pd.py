@@ -29,7 +29,9 @@ def test_flat_sheet_reaches_the_terminal_speed() -> None:
     m, side = 0.02, 0.5
     cloth = Cloth.grid(side, side, 8, 8, mass=m, origin=(0, 0, 100.0))
     air = Air(density=1.2, drag=1.2)
-    r = simulate(cloth, Scene(air=air), duration=3.0, integrator="pd", substeps=8, iterations=40, record=("velocities",))
+    r = simulate(
+        cloth, Scene(air=air), duration=3.0, integrator="pd", substeps=8, iterations=40, record=("velocities",)
+    )
     assert r.velocities is not None
     vz = r.velocities[:, :, 2].mean(1)
     terminal = np.sqrt(2 * m * G / (air.density * air.drag * side * side))
@@ -99,7 +101,9 @@ def test_energy_never_grows() -> None:
 def test_dropped_cloth_comes_to_rest_on_the_table_and_grasps_hold() -> None:
     cloth = Cloth.grid(0.4, 0.4, 12, 12, mass=0.04, origin=(0, 0, 0.15))
     table = Table(top=0.1, friction=0.5)
-    r = simulate(cloth, Scene(table=table, air=Air()), duration=2.0, integrator="pd", record=("positions", "velocities"))
+    r = simulate(
+        cloth, Scene(table=table, air=Air()), duration=2.0, integrator="pd", record=("positions", "velocities")
+    )
     assert r.positions is not None
     radius = cloth.material.thickness / 2
     assert r.positions[:, :, 2].min() >= table.top + radius - 1e-9
@@ -125,7 +129,16 @@ def test_folded_cloth_keeps_its_layers_apart() -> None:
     path[:, :, 1] = cloth.positions[edge, 1]
     path[:, :, 2] = h / 2 + 0.5 * np.sin(theta)[:, None]
     scene = Scene(table=Table(top=0.0, friction=0.6), self_collision=True)
-    r = simulate(cloth, scene, [Grasp(edge, path, release=2.0)], duration=3.0, integrator="pd", substeps=8, iterations=40, record=("positions",))
+    r = simulate(
+        cloth,
+        scene,
+        [Grasp(edge, path, release=2.0)],
+        duration=3.0,
+        integrator="pd",
+        substeps=8,
+        iterations=40,
+        record=("positions",),
+    )
     assert r.positions is not None
     top, bottom = cloth.positions[:, 0] > 0.05, cloth.positions[:, 0] < -0.05
     for frame in range(240, len(r.times), 4):

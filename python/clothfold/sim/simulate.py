@@ -176,8 +176,9 @@ def simulate(
     particles), ``"symplectic_euler"`` (the explicit reference, for validation; needs many
     substeps) or ``"pd"`` (projective dynamics, Liu et al. 2013: implicit Euler by ``iterations``
     local-global iterations per substep with a prefactored sparse Cholesky; it ignores the
-    springs' damping coefficients, its implicit step dissipates more). ``velocity_damping`` is a global rate (1/s), 0 by default. ``state`` starts from
-    a previous run's ``final`` instead of the rest shape at rest.
+    springs' damping coefficients, its implicit step dissipates more). ``velocity_damping`` is a
+    global rate (1/s), 0 by default. ``state`` starts from a previous run's ``final`` instead of
+    the rest shape at rest.
 
     The native core runs with the GIL released. A state that turns non-finite, or a particle
     faster than ``max_speed`` (m/s), raises :class:`clothfold.exceptions.SimulationError` with

@@ -165,12 +165,16 @@ pub fn tethers(
 
 /// Projects particles that are beyond their tether back onto the sphere around the anchor
 /// (anchors are held, so only the free particle moves).
+#[inline(never)]
 pub fn project_tethers(tethers: &[Tether], p: &mut [Vector3<f64>]) {
     for t in tethers {
         let e = p[t.particle] - p[t.anchor];
-        let l = e.norm();
-        if l > t.limit {
-            p[t.particle] = p[t.anchor] + e * (t.limit / l);
+        let l2 = e.norm_squared();
+        if l2 > t.limit * t.limit {
+            let l = l2.sqrt();
+            if l > t.limit {
+                p[t.particle] = p[t.anchor] + e * (t.limit / l);
+            }
         }
     }
 }

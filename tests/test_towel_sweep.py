@@ -187,3 +187,10 @@ def test_sweep_runs_in_processes(demos, tmp_path) -> None:
     assert strip == [{k: v for k, v in r.items() if k != "run"} for r in b["runs"]]  # workers change nothing
     assert json.loads((tmp_path / "a" / "explore" / "seed_01" / "summary.json").read_text())["seed"] == 1
     assert (tmp_path / "a" / "sweep.md").read_text() == table_markdown(a["table"])
+    # An interrupted sweep resumes: finished runs are read back, a missing one is run again.
+    kept = tmp_path / "a" / "explore" / "seed_00" / "summary.json"
+    stamp = kept.stat().st_mtime_ns
+    (tmp_path / "a" / "rl_random" / "seed_01" / "summary.json").unlink()
+    c = run_sweep(tmp_path / "a", 2, workers=1, demos=demos, methods=["explore", "rl_random"], config=config)
+    assert kept.stat().st_mtime_ns == stamp
+    assert c["complete"] and [{k: v for k, v in r.items() if k != "run"} for r in c["runs"]] == strip

@@ -15,7 +15,7 @@ import json
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import replace
+from dataclasses import asdict, replace
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
@@ -52,6 +52,11 @@ def _one_run(training_file: str, method: str, seed: int, out: str, config: Learn
             f["observations"], f["actions"], [str(n) for n in f["names"]], [str(n) for n in f["skipped"]]
         )
     s = learn(training, seed=seed, out=out, config=replace(config, method=method))  # type: ignore[arg-type]
+    return _headline(s, method, seed, out)
+
+
+def _headline(s: dict[str, Any], method: str, seed: int, out: str) -> dict[str, Any]:
+    """A run's headline numbers from its summary."""
     return {
         "method": method,
         "seed": seed,
@@ -63,6 +68,25 @@ def _one_run(training_file: str, method: str, seed: int, out: str, config: Learn
         "best_reward": s["best_reward"],
         "run": out,
     }
+
+
+def _finished(out: Path, method: str, seed: int, config: LearnConfig) -> dict[str, Any] | None:
+    """The headline numbers of a run already in ``out`` with this method, seed and learning
+    settings (a sweep started again resumes: ``summary.json`` is written only when a run ends),
+    or None."""
+    path = out / "summary.json"
+    if not path.exists():
+        return None
+    s = json.loads(path.read_text())
+    c = s.get("config", {})
+    same = (
+        s.get("seed") == seed
+        and c.get("method") == method
+        and c.get("power") == json.loads(json.dumps(asdict(config.power)))
+        and c.get("observe") == config.rollout.observe
+        and c.get("orientation") == config.rollout.orientation
+    )
+    return _headline(s, method, seed, str(out)) if same else None
 
 
 def _worker_init() -> None:
@@ -145,7 +169,9 @@ def run_sweep(
     """Runs ``methods`` for seeds ``0 … seeds-1`` on one demonstration set, ``workers`` runs at a
     time in separate processes; writes ``out/sweep.json`` and ``out/sweep.md`` and returns the
     former's content. Without ``demos``, ``n_demos`` demonstrations are recorded with
-    ``demo_seed`` into ``out/demos`` (kept when already there)."""
+    ``demo_seed`` into ``out/demos`` (kept when already there). Runs already finished in ``out``
+    with the same method, seed and settings are read back, not run again, so an interrupted
+    sweep resumes."""
     if seeds < 1:
         raise InvalidArgumentError(f"seeds: must be >= 1, got {seeds}", "seeds")
     if workers < 1:
@@ -175,10 +201,17 @@ def run_sweep(
     config = config or LearnConfig()
     jobs = [(m, s) for s in range(seeds) for m in methods]
     runs: list[dict[str, Any]] = []
-    result: dict[str, Any] = {}
+    todo = []
+    for m, s in jobs:
+        done = _finished(root / m / f"seed_{s:02d}", m, s, config)
+        if done is None:
+            todo.append((m, s))
+        else:
+            runs.append(done)
+    result = _write(root, demos, seeds, methods, runs, complete=not todo)
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init) as pool:
         futures = [
-            pool.submit(_one_run, str(training_file), m, s, str(root / m / f"seed_{s:02d}"), config) for m, s in jobs
+            pool.submit(_one_run, str(training_file), m, s, str(root / m / f"seed_{s:02d}"), config) for m, s in todo
         ]
         for fut in as_completed(futures):
             r = fut.result()

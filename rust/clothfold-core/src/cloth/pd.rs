@@ -17,7 +17,7 @@ use nalgebra::Vector3;
 use crate::cloth::envelope::Envelope;
 use crate::cloth::integrator::{Collide, State, Substep};
 use crate::cloth::springs::Spring;
-use crate::cloth::xpbd::Scratch;
+use crate::cloth::xpbd::{predict, Scratch};
 use crate::error::Result;
 
 /// Marks a held particle in [`Solver::row`].
@@ -115,18 +115,8 @@ pub fn step(
     collide: &mut Collide<'_>,
 ) {
     let h = sub.h;
-    let keep = 1.0 - sub.velocity_damping * h;
-    for i in 0..state.x.len() {
-        let w = sub.inv_mass[i];
-        scratch.x_prev[i] = state.x[i];
-        if w > 0.0 {
-            let v = (state.v[i] + (sub.gravity + sub.external[i] * w) * h) * keep;
-            solver.y[i] = state.x[i] + v * h;
-        } else {
-            solver.y[i] = state.x[i];
-        }
-        scratch.p[i] = solver.y[i];
-    }
+    predict(sub, state, scratch);
+    solver.y.copy_from_slice(&scratch.p);
     for &(i, target) in sub.targets {
         scratch.p[i] = target;
     }

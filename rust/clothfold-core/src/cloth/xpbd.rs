@@ -77,6 +77,24 @@ impl Scratch {
     }
 }
 
+/// The inertial prediction shared by the position-based integrators: keeps the substep's start
+/// positions in `scratch.x_prev` and writes `x + h·v'` to `scratch.p`, with `v'` the velocity after
+/// gravity, external forces and the velocity damping (held particles, of zero inverse mass, stay).
+pub fn predict(sub: &Substep<'_>, state: &State, scratch: &mut Scratch) {
+    let h = sub.h;
+    let keep = 1.0 - sub.velocity_damping * h;
+    for i in 0..state.x.len() {
+        let w = sub.inv_mass[i];
+        scratch.x_prev[i] = state.x[i];
+        if w > 0.0 {
+            let v = (state.v[i] + (sub.gravity + sub.external[i] * w) * h) * keep;
+            scratch.p[i] = state.x[i] + v * h;
+        } else {
+            scratch.p[i] = state.x[i];
+        }
+    }
+}
+
 /// One XPBD substep (the constraints' denominators must match `sub.inv_mass`, see
 /// [`Constraints::set_inverse_masses`]): predict, one sweep over the springs, the tethers, then `collide` (which
 /// projects the predicted positions out of obstacles and applies friction), then the velocity
@@ -90,17 +108,7 @@ pub fn step(
     collide: &mut Collide<'_>,
 ) {
     let h = sub.h;
-    let keep = 1.0 - sub.velocity_damping * h;
-    for i in 0..state.x.len() {
-        let w = sub.inv_mass[i];
-        scratch.x_prev[i] = state.x[i];
-        if w > 0.0 {
-            let v = (state.v[i] + (sub.gravity + sub.external[i] * w) * h) * keep;
-            scratch.p[i] = state.x[i] + v * h;
-        } else {
-            scratch.p[i] = state.x[i];
-        }
-    }
+    predict(sub, state, scratch);
     for &(i, target) in sub.targets {
         scratch.p[i] = target;
     }

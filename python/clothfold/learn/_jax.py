@@ -2,18 +2,29 @@
 
 Importing this module switches JAX to 64-bit floats for the whole process, as every PILCO
 computation (GP training, moment matching, policy gradients) needs it; nothing else in clothfold
-imports JAX.
+imports JAX. It also turns off XLA's multi-threaded Eigen pool on the CPU (``XLA_FLAGS``), unless
+the user has set that flag, since that pool was seen to deadlock here.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from functools import wraps
 from typing import Any, TypeVar
 
-import jax
-import jax.numpy as jnp
-from threadpoolctl import threadpool_limits
+# XLA's multi-threaded Eigen pool on the CPU can wedge: a cart-pole run here hung for good inside
+# one GP evaluation, every thread parked on a futex (a known XLA CPU fault; the documented
+# workaround is this flag). PILCO's matrices are small, so one thread loses little. The flag is
+# read when JAX creates its CPU client, i.e. at the first computation; a user's own setting of
+# it is kept.
+_EIGEN_FLAG = "--xla_cpu_multi_thread_eigen=false"
+if "xla_cpu_multi_thread_eigen" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {_EIGEN_FLAG}".strip()
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+from threadpoolctl import threadpool_limits  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 

@@ -22,11 +22,10 @@ from clothfold.mocap.capture import capture
 from clothfold.registration import reward
 from clothfold.robot import Robot, wam_torso
 from clothfold.robot.trajectory import solve_trajectory
-from clothfold.sim import Grasp, simulate
 from clothfold.tasks.towel.demonstrator import TOWEL_CAPTURE, TowelTask
 from clothfold.tasks.towel.learning import load_training_set
 from clothfold.tasks.towel.record import record_demonstrations
-from clothfold.tasks.towel.rollout import RolloutConfig, action_hands, execute
+from clothfold.tasks.towel.rollout import RolloutConfig, action_hands, execute, simulate_towel
 from clothfold.trajectory import FIXED_FRAMES, to_fixed
 
 
@@ -77,25 +76,8 @@ def main() -> None:
         times, targets = action_hands(action, task.frame_rate)
         dt, traj = timed(lambda: solve_trajectory(robot, targets, times, orientation=None, rng=rng), args.repeats)
         rows.append(("rollout: IK (both arms, 120 Hz)", dt, f"{len(times)} frames"))
-        cloth, scene = task.cloth(), task.scene()
-        bodies = [
-            b for b in robot.collision_bodies(traj.link_poses) if not b.name.split("#")[0].endswith(("_grip", "_hand"))
-        ]
-        scene = scene.with_robot(bodies)
-        path = traj.achieved - traj.achieved[0] + cloth.positions[task.held]
-
-        def sim():
-            return simulate(
-                cloth,
-                scene,
-                [Grasp(particles=task.held, path=path)],
-                duration=float(times[-1]),
-                frame_rate=task.frame_rate,
-                record=("markers", "positions"),
-                substeps=task.substeps,
-            )
-
-        dt, result = timed(sim, args.repeats)
+        cloth = task.cloth()
+        dt, result = timed(lambda: simulate_towel(task, cloth, robot, traj, float(times[-1])), args.repeats)
         rows.append(("rollout: cloth simulation (robot colliders)", dt, f"{cloth.positions.shape[0]} particles"))
         dt, cap = timed(
             lambda: capture(

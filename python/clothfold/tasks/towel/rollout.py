@@ -22,12 +22,12 @@ from clothfold.mocap.capture import CaptureConfig, capture
 from clothfold.registration import reward
 from clothfold.robot import Robot
 from clothfold.robot.trajectory import JointTrajectory, solve_trajectory
-from clothfold.sim import Grasp, simulate
+from clothfold.sim import Cloth, Grasp, SimResult, simulate
 from clothfold.sim.simulate import SimState
 from clothfold.tasks.towel.demonstrator import TOWEL_CAPTURE, TowelTask
 from clothfold.trajectory import FIXED_FRAMES, resample_at, to_fixed
 
-__all__ = ["ACTION_CHANNELS", "Rollout", "RolloutConfig", "action_hands", "execute"]
+__all__ = ["ACTION_CHANNELS", "Rollout", "RolloutConfig", "action_hands", "execute", "simulate_towel"]
 
 
 @dataclass(frozen=True)
@@ -126,6 +126,30 @@ def _fill_leftover(times: NDArray[np.float64], points: NDArray[np.float64]) -> t
     return out, int(missing.sum())
 
 
+def simulate_towel(
+    task: TowelTask, cloth: Cloth, robot: Robot, traj: JointTrajectory, duration: float, *, robot_body: bool = True
+) -> SimResult:
+    """The towel ``cloth`` held at the grippers' achieved paths ``traj`` for ``duration`` seconds
+    (markers and positions recorded), the robot's links other than the grippers and hands
+    colliding with it when ``robot_body``."""
+    scene = task.scene()
+    if robot_body:
+        grips = {f"{side}_grip" for side in ("left", "right")} | {f"{side}_hand" for side in ("left", "right")}
+        bodies = [b for b in robot.collision_bodies(traj.link_poses) if b.name.split("#")[0] not in grips]
+        scene = scene.with_robot(bodies)
+    # The towel's held corners follow the grippers' real paths, offset as at the start.
+    path = traj.achieved - traj.achieved[0] + cloth.positions[task.held]
+    return simulate(
+        cloth,
+        scene,
+        [Grasp(particles=task.held, path=path)],
+        duration=duration,
+        frame_rate=task.frame_rate,
+        record=("markers", "positions"),
+        substeps=task.substeps,
+    )
+
+
 def execute(
     task: TowelTask,
     robot: Robot,
@@ -142,23 +166,7 @@ def execute(
     times, targets = action_hands(action, task.frame_rate)
     traj = solve_trajectory(robot, targets, times, orientation=config.orientation, method=config.ik_method, rng=rng)
     cloth = task.cloth()
-    scene = task.scene()
-    if config.robot_body:
-        grips = {f"{side}_grip" for side in ("left", "right")} | {f"{side}_hand" for side in ("left", "right")}
-        bodies = [b for b in robot.collision_bodies(traj.link_poses) if b.name.split("#")[0] not in grips]
-        scene = scene.with_robot(bodies)
-    # The towel's held corners follow the grippers' real paths, offset as at the start.
-    start = cloth.positions[task.held]
-    path = traj.achieved - traj.achieved[0] + start
-    result = simulate(
-        cloth,
-        scene,
-        [Grasp(particles=task.held, path=path)],
-        duration=float(times[-1]),
-        frame_rate=task.frame_rate,
-        record=("markers", "positions"),
-        substeps=task.substeps,
-    )
+    result = simulate_towel(task, cloth, robot, traj, float(times[-1]), robot_body=config.robot_body)
     assert result.positions is not None
     if config.observe == "exact":
         observed, leftover = result.markers, 0

@@ -31,7 +31,16 @@ from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.rollout import Rollout, RolloutConfig, execute
 from clothfold.trajectory import FIXED_FRAMES, to_fixed
 
-__all__ = ["METHODS", "SUCCESS_QUALITY", "LearnConfig", "Method", "TrainingSet", "learn", "load_training_set"]
+__all__ = [
+    "METHODS",
+    "SUCCESS_QUALITY",
+    "LearnConfig",
+    "Method",
+    "TrainingSet",
+    "headline",
+    "learn",
+    "load_training_set",
+]
 
 #: The learning methods: the paper's full method and the three baselines.
 #:
@@ -276,3 +285,16 @@ def learn(training: TrainingSet, *, seed: int, out: str | Path, config: LearnCon
     }
     (run / "summary.json").write_text(json.dumps(summary, indent=1))
     return summary
+
+
+def headline(summary: dict[str, Any]) -> dict[str, Any]:
+    """A learning run's headline numbers from its :func:`learn` summary: rollouts, convergence,
+    first success, final reward and fold quality, best reward."""
+    return {
+        "rollouts": len(summary["rollouts"]),
+        "converged_at": summary["converged_at"],
+        "first_success_at": summary["first_success_at"],
+        "final_reward": summary["final_reward"],
+        "final_fold_quality": summary["final_fold_quality"],
+        "best_reward": summary["best_reward"],
+    }

@@ -17,7 +17,7 @@ from clothfold.learn import PowerConfig
 from clothfold.tasks.towel.analysis import components_by_rate
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.finishing import finish_fold
-from clothfold.tasks.towel.learning import LearnConfig, learn, load_training_set
+from clothfold.tasks.towel.learning import LearnConfig, headline, learn, load_training_set
 from clothfold.tasks.towel.record import record_demonstrations
 from clothfold.tasks.towel.rollout import RolloutConfig, execute
 
@@ -124,16 +124,6 @@ def run_main_job(
     )
     lap("animation")
 
-    def head(s: dict[str, Any]) -> dict[str, Any]:
-        return {
-            "rollouts": len(s["rollouts"]),
-            "converged_at": s["converged_at"],
-            "first_success_at": s["first_success_at"],
-            "final_reward": s["final_reward"],
-            "final_fold_quality": s["final_fold_quality"],
-            "best_reward": s["best_reward"],
-        }
-
     result: dict[str, Any] = {
         "demonstrations": len(rec.names),
         "motions_tried": rec.attempts,
@@ -142,8 +132,8 @@ def run_main_job(
         "fig4_components": {
             f"{rate:g} Hz": {f"{100 * f:.0f} %": n for f, n in c.items()} for rate, c in counts.items()
         },
-        "capture": head(summary),
-        "exact": head(exact),
+        "capture": headline(summary),
+        "exact": headline(exact),
         "best_rollout": best + 1,
         "best_fold_quality": rollouts[best]["fold_quality"],
         "observation_spread": spread,

@@ -28,6 +28,7 @@ from clothfold.tasks.towel.learning import (
     SUCCESS_QUALITY,
     LearnConfig,
     TrainingSet,
+    headline,
     learn,
     load_training_set,
 )
@@ -56,18 +57,8 @@ def _one_run(training_file: str, method: str, seed: int, out: str, config: Learn
 
 
 def _headline(s: dict[str, Any], method: str, seed: int, out: str) -> dict[str, Any]:
-    """A run's headline numbers from its summary."""
-    return {
-        "method": method,
-        "seed": seed,
-        "rollouts": len(s["rollouts"]),
-        "converged_at": s["converged_at"],
-        "first_success_at": s["first_success_at"],
-        "final_reward": s["final_reward"],
-        "final_fold_quality": s["final_fold_quality"],
-        "best_reward": s["best_reward"],
-        "run": out,
-    }
+    """A run's headline numbers from its summary, with its method, seed and directory."""
+    return {"method": method, "seed": seed, **headline(s), "run": out}
 
 
 def _finished(out: Path, method: str, seed: int, config: LearnConfig) -> dict[str, Any] | None:

@@ -5,10 +5,12 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from clothfold.exceptions import InvalidArgumentError
 from clothfold.learn import PowerConfig
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.learning import LearnConfig, learn, load_training_set
@@ -50,6 +52,32 @@ def test_learning_run_records_every_phase(demos, tmp_path) -> None:
     on_disk = json.loads((tmp_path / "a" / "summary.json").read_text())
     assert on_disk["seed"] == 4 and on_disk["rollouts"] == a["rollouts"]
     assert len(list((tmp_path / "a").glob("rollout_*.npz"))) == len(phases)
+
+
+def test_evaluation_reexecutes_the_returned_action_without_changing_the_learning(demos, tmp_path) -> None:
+    ts = load_training_set(demos)
+    config = LearnConfig(method="explore", clusters=3, rollout=RolloutConfig(observe="exact"), task=TASK)
+    plain = learn(ts, seed=2, out=tmp_path / "a", config=config)
+    judged = learn(ts, seed=2, out=tmp_path / "b", config=replace(config, evaluations=2, evaluation_jitter=0.002))
+    assert [r["reward"] for r in plain["rollouts"]] == [r["reward"] for r in judged["rollouts"]]
+    assert plain["evaluation"] is None
+    best = int(np.argmax([r["reward"] for r in plain["rollouts"]]))
+    assert judged["result_rollout"] == best
+    assert judged["result_fold_quality"] == plain["rollouts"][best]["fold_quality"]
+    ev = judged["evaluation"]
+    assert ev["jitter_m"] == 0.002 and len(ev["rewards"]) == len(ev["fold_qualities"]) == 2
+    assert ev["success_rate"] == np.mean(np.array(ev["fold_qualities"]) >= 0.9)
+    # The jitter really moves the grippers: the re-executions are not copies of the rollout.
+    assert all(r != plain["rollouts"][best]["reward"] for r in ev["rewards"])
+    again = learn(ts, seed=2, out=tmp_path / "c", config=replace(config, evaluations=2, evaluation_jitter=0.002))
+    assert again["evaluation"] == ev
+
+
+@pytest.mark.parametrize(("field", "value"), [("evaluations", -1), ("evaluations", 1.5), ("evaluation_jitter", 0.0)])
+def test_bad_evaluation_settings_name_the_argument(field: str, value: float) -> None:
+    with pytest.raises(InvalidArgumentError) as err:
+        LearnConfig(**{field: value})
+    assert err.value.argument == field
 
 
 def test_cli_reports_an_empty_demo_directory(tmp_path) -> None:

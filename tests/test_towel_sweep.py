@@ -40,6 +40,22 @@ def _run(method: str, seed: int, conv: int | None, first: int | None, q: float) 
     }
 
 
+def test_table_reports_the_returned_action_and_its_jittered_success() -> None:
+    runs = [_run("full", s, None, 1, q) for s, q in enumerate([0.5, 0.95, 1.0, 0.2])]
+    for r, returned, evaluated in zip(runs, [1.0, 0.95, 0.3, 1.0], [1.0, 2 / 3, 0.0, 1 / 3], strict=True):
+        r["result_fold_quality"] = returned
+        r["evaluated_success"] = evaluated
+    row = sweep_table(runs)[0]
+    assert row["success_rate"] == 0.5
+    assert row["returned_success_rate"] == 0.75
+    assert row["evaluated_success_rate"] == pytest.approx(0.5)
+    assert "| 50 % | 75 % | 50 % |" in table_markdown([row])
+    # Runs written before these fields existed, or not evaluated, show a dash, not a number.
+    del runs[0]["evaluated_success"]
+    row = sweep_table(runs)[0]
+    assert row["evaluated_success_rate"] is None and "| 75 % | – |" in table_markdown([row])
+
+
 def test_sweep_table_statistics() -> None:
     runs = [_run("full", s, c, f, q) for s, (c, f, q) in enumerate([(18, 1, 1.0), (20, 3, 0.95), (None, None, 0.5)])]
     runs += [_run("explore", 0, None, 4, 0.92)]

@@ -100,14 +100,20 @@ def _towel_learn(args: argparse.Namespace) -> int:
             method=args.method,
             power=PowerConfig(max_rollouts=args.max_rollouts),
             rollout=RolloutConfig(observe=args.observe),
+            evaluations=args.evaluations,
+            evaluation_jitter=args.jitter,
         )
         summary = learn(training, seed=args.seed, out=args.out, config=config)
     except ClothfoldError as exc:
         print(f"clothfold towel learn: {exc}", file=sys.stderr)
         return 2
+    evaluated = summary["evaluation"]
     print(
         f"{len(summary['rollouts'])} rollouts, best reward {summary['best_reward']:.4f}, "
-        f"converged at {summary['converged_at']}, final fold quality {summary['final_fold_quality']:.3f} -> {args.out}"
+        f"converged at {summary['converged_at']}, final fold quality {summary['final_fold_quality']:.3f}, "
+        f"returned action's {summary['result_fold_quality']:.3f}"
+        + ("" if evaluated is None else f" ({100 * evaluated['success_rate']:.0f} % of jittered re-executions fold)")
+        + f" -> {args.out}"
     )
     return 0
 
@@ -120,7 +126,6 @@ def _towel_sweep(args: argparse.Namespace) -> int:
     from clothfold.tasks.towel.sweep import run_sweep, table_markdown
 
     methods = args.methods.split(",") if args.methods else None
-    config = LearnConfig(power=PowerConfig(max_rollouts=args.max_rollouts), rollout=RolloutConfig(observe=args.observe))
     done = [0]
 
     def tick(r: dict) -> None:
@@ -133,6 +138,12 @@ def _towel_sweep(args: argparse.Namespace) -> int:
             )
 
     try:
+        config = LearnConfig(
+            power=PowerConfig(max_rollouts=args.max_rollouts),
+            rollout=RolloutConfig(observe=args.observe),
+            evaluations=args.evaluations,
+            evaluation_jitter=args.jitter,
+        )
         kwargs = {} if methods is None else {"methods": methods}
         result = run_sweep(
             args.out, args.seeds, workers=args.workers, demos=args.demos, config=config, progress=tick, **kwargs
@@ -201,6 +212,10 @@ def build_parser() -> argparse.ArgumentParser:
     tl.add_argument("--max-rollouts", type=int, default=20, help="reinforcement rollouts at most (default 20)")
     tl.add_argument("--method", choices=TOWEL_METHODS, default="full", help="the paper's method or a baseline")
     tl.add_argument("--observe", choices=("capture", "exact"), default="capture", help="how rollouts are observed")
+    tl.add_argument(
+        "--evaluations", type=int, default=0, help="re-executions of the returned action with jitter (default 0)"
+    )
+    tl.add_argument("--jitter", type=float, default=0.001, help="their execution jitter, m (default 0.001)")
     tl.set_defaults(func=_towel_learn)
     sw = towel.add_parser("sweep", help="the full method and the baselines over seeds, in parallel processes")
     sw.add_argument("--seeds", type=int, default=20, help="seeds 0 .. N-1 (default 20)")
@@ -212,6 +227,10 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--methods", help=f"comma-separated subset of {','.join(TOWEL_METHODS)} (default all)")
     sw.add_argument("--max-rollouts", type=int, default=20, help="reinforcement rollouts at most (default 20)")
     sw.add_argument("--observe", choices=("capture", "exact"), default="capture", help="how rollouts are observed")
+    sw.add_argument(
+        "--evaluations", type=int, default=3, help="re-executions of the returned action with jitter (default 3)"
+    )
+    sw.add_argument("--jitter", type=float, default=0.001, help="their execution jitter, m (default 0.001)")
     sw.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     sw.set_defaults(func=_towel_sweep)
     sr = towel.add_parser("sweep-readme", help="put a sweep's table into the README between its markers")

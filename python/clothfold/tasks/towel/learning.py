@@ -115,7 +115,15 @@ def load_training_set(directory: str | Path, *, max_jump: float = 0.04, keep_rec
 
 @dataclass(frozen=True)
 class LearnConfig:
-    """The learning run: the paper's M, variance, ε and l, and the policy search."""
+    """The learning run: the paper's M, variance, ε and l, and the policy search.
+
+    ``evaluations`` re-executions of the returned action (the best-rewarded rollout's, θ_top)
+    after learning, each with a smooth execution error of ``evaluation_jitter`` metres (the
+    standard deviation of Gaussian bumps in time on every gripper coordinate, as a robot's
+    repeatability would add), drawn from their own random stream so that they do not change
+    the learning. They measure how reliably the returned action folds, which one rollout in a
+    chaotic swing cannot tell.
+    """
 
     method: Method = "full"
     clusters: int = 10
@@ -126,6 +134,16 @@ class LearnConfig:
     noise_components: int = 10
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
     task: TowelTask = field(default_factory=TowelTask)
+    evaluations: int = 0
+    evaluation_jitter: float = 0.001
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.evaluations, int) or self.evaluations < 0:
+            raise InvalidArgumentError(f"evaluations: must be an integer >= 0, got {self.evaluations!r}", "evaluations")
+        if not np.isfinite(self.evaluation_jitter) or self.evaluation_jitter <= 0:
+            raise InvalidArgumentError(
+                f"evaluation_jitter: must be a finite number > 0, got {self.evaluation_jitter!r}", "evaluation_jitter"
+            )
 
 
 def _record(phase: str, r: Rollout) -> dict[str, Any]:
@@ -150,7 +168,9 @@ def learn(training: TrainingSet, *, seed: int, out: str | Path, config: LearnCon
     last three reinforcement rewards first lay within the tolerance, or ``None``),
     ``first_success_at`` (total rollouts when the fold quality first reached
     :data:`SUCCESS_QUALITY`, or ``None``), ``final_reward`` and ``final_fold_quality`` (the last
-    rollout's; for ``explore``, the best-rewarded one's) and what was reported, not fatal: fewer
+    rollout's; for ``explore``, the best-rewarded one's), ``result_*`` (the returned action's: the
+    best-rewarded rollout), ``evaluation`` (its jittered re-executions, or ``None``; see
+    :class:`LearnConfig`) and what was reported, not fatal: fewer
     demonstrations than clusters, captures that could not be cleaned, rollouts the robot could
     not follow.
     """
@@ -256,6 +276,10 @@ def learn(training: TrainingSet, *, seed: int, out: str | Path, config: LearnCon
         final = len(records) - 1
         converged_at = len(records) if search.converged else None
     first_success = next((k + 1 for k, r in enumerate(records) if r["fold_quality"] >= SUCCESS_QUALITY), None)
+    # The action the method returns: the best-rewarded one it executed (θ_top; for the modified
+    # PoWER also the point its update contracts to).
+    result = max(range(len(records)), key=lambda k: records[k]["reward"])
+    evaluation = _evaluate(config, training, executed[result][0], seed) if config.evaluations else None
     summary = {
         "seed": seed,
         "method": config.method,
@@ -266,6 +290,10 @@ def learn(training: TrainingSet, *, seed: int, out: str | Path, config: LearnCon
         "final_reward": records[final]["reward"],
         "final_fold_quality": records[final]["fold_quality"],
         "best_reward": max(r["reward"] for r in records),
+        "result_rollout": result,
+        "result_reward": records[result]["reward"],
+        "result_fold_quality": records[result]["fold_quality"],
+        "evaluation": evaluation,
         "pca_components": pca_components,
         "expansion_draws": expansion_draws,
         "demonstrations": len(training.names),
@@ -281,15 +309,41 @@ def learn(training: TrainingSet, *, seed: int, out: str | Path, config: LearnCon
             "noise_components": config.noise_components,
             "observe": config.rollout.observe,
             "orientation": config.rollout.orientation,
+            "evaluations": config.evaluations,
+            "evaluation_jitter": config.evaluation_jitter,
         },
     }
     (run / "summary.json").write_text(json.dumps(summary, indent=1))
     return summary
 
 
+def _evaluate(config: LearnConfig, training: TrainingSet, action: NDArray[np.float64], seed: int) -> dict[str, Any]:
+    """Re-executes ``action`` ``config.evaluations`` times with smooth execution jitter."""
+    rng = np.random.default_rng([seed, 0x65_76_61_6C])  # a stream of its own
+    jitter = ActionNoise.time_basis(FIXED_FRAMES, amplitude=config.evaluation_jitter)
+    rewards, qualities = [], []
+    with Robot(wam_torso()) as robot:
+        for _ in range(config.evaluations):
+            r = execute(
+                config.task, robot, action + jitter.sample(rng), training.finals, rng=rng, config=config.rollout
+            )
+            rewards.append(r.reward)
+            qualities.append(r.fold_quality)
+    q = np.array(qualities)
+    return {
+        "jitter_m": config.evaluation_jitter,
+        "rewards": rewards,
+        "fold_qualities": qualities,
+        "mean_fold_quality": float(q.mean()),
+        "success_rate": float(np.mean(q >= SUCCESS_QUALITY)),
+    }
+
+
 def headline(summary: dict[str, Any]) -> dict[str, Any]:
     """A learning run's headline numbers from its :func:`learn` summary: rollouts, convergence,
-    first success, final reward and fold quality, best reward."""
+    first success, final reward and fold quality, best reward, the returned action's fold
+    quality and, when evaluated, its success rate under execution jitter."""
+    evaluation = summary.get("evaluation")
     return {
         "rollouts": len(summary["rollouts"]),
         "converged_at": summary["converged_at"],
@@ -297,4 +351,6 @@ def headline(summary: dict[str, Any]) -> dict[str, Any]:
         "final_reward": summary["final_reward"],
         "final_fold_quality": summary["final_fold_quality"],
         "best_reward": summary["best_reward"],
+        "result_fold_quality": summary.get("result_fold_quality"),
+        "evaluated_success": None if evaluation is None else evaluation["success_rate"],
     }

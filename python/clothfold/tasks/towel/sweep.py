@@ -76,6 +76,8 @@ def _finished(out: Path, method: str, seed: int, config: LearnConfig) -> dict[st
         and c.get("power") == json.loads(json.dumps(asdict(config.power)))
         and c.get("observe") == config.rollout.observe
         and c.get("orientation") == config.rollout.orientation
+        and c.get("evaluations", 0) == config.evaluations
+        and (config.evaluations == 0 or c.get("evaluation_jitter") == config.evaluation_jitter)
     )
     return _headline(s, method, seed, str(out)) if same else None
 
@@ -97,13 +99,17 @@ def sweep_table(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """The per-method table of a sweep's runs: rollouts to convergence and to the first rollout
     of fold quality ≥ :data:`SUCCESS_QUALITY` (median and 90th percentile over the seeds that got
     there, and how many did), final reward and fold quality (median), success rate (final fold
-    quality ≥ :data:`SUCCESS_QUALITY`)."""
+    quality ≥ :data:`SUCCESS_QUALITY`), the same for the returned action (the best-rewarded
+    rollout) and, when every run was evaluated, the returned action's mean success over its
+    jittered re-executions (None otherwise)."""
     rows = []
     for method in METHODS:
         mine = [r for r in runs if r["method"] == method]
         if not mine:
             continue
         q = np.array([r["final_fold_quality"] for r in mine])
+        returned = np.array([r.get("result_fold_quality", np.nan) for r in mine], dtype=np.float64)
+        evaluated = [r["evaluated_success"] for r in mine if r.get("evaluated_success") is not None]
         rows.append(
             {
                 "method": method,
@@ -113,6 +119,10 @@ def sweep_table(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
                 "final_reward_median": float(np.median([r["final_reward"] for r in mine])),
                 "final_fold_quality_median": float(np.median(q)),
                 "success_rate": float(np.mean(q >= SUCCESS_QUALITY)),
+                "returned_success_rate": None
+                if np.isnan(returned).any()
+                else float(np.mean(returned >= SUCCESS_QUALITY)),
+                "evaluated_success_rate": float(np.mean(evaluated)) if len(evaluated) == len(mine) else None,
             }
         )
     return rows
@@ -124,13 +134,18 @@ def _fmt(v: float | int | None, digits: int = 1) -> str:
     return f"{v:.{digits}f}" if isinstance(v, float) and not float(v).is_integer() else f"{int(v)}"
 
 
+def _percent(v: float | None) -> str:
+    return "–" if v is None else f"{100 * v:.0f} %"
+
+
 def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """The sweep table as markdown."""
     head = (
         "| method | seeds | converged | rollouts to convergence, median / p90 | "
         f"rollouts to fold quality ≥ {SUCCESS_QUALITY}, median / p90 (seeds) | final reward (median) | "
-        f"final fold quality (median) | success (final quality ≥ {SUCCESS_QUALITY}) |\n"
-        "|---|---|---|---|---|---|---|---|\n"
+        f"final fold quality (median) | success (final quality ≥ {SUCCESS_QUALITY}) | "
+        "success of the returned action | returned action under execution jitter |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = []
     for r in rows:
@@ -140,7 +155,8 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
         lines.append(
             f"| {_LABELS[r['method']]} | {r['seeds']} | {conv} | {to_conv} | "
             f"{_fmt(f['median'])} / {_fmt(f['p90'])} ({f['n']}) | {r['final_reward_median']:.3f} | "
-            f"{r['final_fold_quality_median']:.2f} | {100 * r['success_rate']:.0f} % |"
+            f"{r['final_fold_quality_median']:.2f} | {100 * r['success_rate']:.0f} % | "
+            f"{_percent(r.get('returned_success_rate'))} | {_percent(r.get('evaluated_success_rate'))} |"
         )
     return head + "\n".join(lines) + "\n"
 

@@ -3,7 +3,8 @@
 Importing this module switches JAX to 64-bit floats for the whole process, as every PILCO
 computation (GP training, moment matching, policy gradients) needs it; nothing else in clothfold
 imports JAX. It also turns off XLA's multi-threaded Eigen pool on the CPU (``XLA_FLAGS``), unless
-the user has set that flag, since that pool was seen to deadlock here.
+the user has set that flag, and JAX's asynchronous dispatch on the CPU, since runs were seen to
+deadlock here with either on.
 """
 
 from __future__ import annotations
@@ -27,6 +28,12 @@ import jax.numpy as jnp  # noqa: E402
 from threadpoolctl import threadpool_limits  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
+# With the Eigen flag set, a cart-pole run still hung once for good: the main thread waiting in
+# BlockUntilReady for a result while every XLA worker thread sat idle in the pools' WaitForWork
+# (a lost hand-off between the caller and the CPU client's threads; native stacks taken with
+# gdb). Without asynchronous dispatch a CPU computation runs on the calling thread. Every PILCO
+# call turns its result into a NumPy value at once, so nothing overlaps that is lost.
+jax.config.update("jax_cpu_enable_async_dispatch", False)
 
 __all__ = ["jax", "jnp", "single_threaded_blas"]
 

@@ -35,9 +35,24 @@ jax.config.update("jax_enable_x64", True)
 # call turns its result into a NumPy value at once, so nothing overlaps that is lost.
 jax.config.update("jax_cpu_enable_async_dispatch", False)
 
-__all__ = ["jax", "jnp", "single_threaded_blas"]
+__all__ = ["batch_map", "jax", "jnp", "single_threaded_blas"]
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+def batch_map(func: Callable[..., Any], *xs: Any) -> Any:
+    """``func`` applied to the leading-axis slices of ``xs``, one slice after another
+    (``jax.lax.map``), where ``jax.vmap`` would batch it.
+
+    For functions that factorise or solve (Cholesky, triangular solves): a batched LAPACK call on
+    the CPU splits its batch over XLA's intra-op thread pool and waits for the pieces on a pool
+    thread; two such calls running at once on a two-thread pool then wait for each other for
+    good (seen here: a GP fit hung with both pool threads blocked in ``lapack_dtrsm_ffi``'s
+    ``ParallelBatchMap``; a script with three independent batched triangular solves hung within
+    100 calls every time, the same with ``lax.map`` ran 1500 calls). One matrix at a time never
+    waits on the pool.
+    """
+    return jax.lax.map(lambda args: func(*args), xs)
 
 
 def single_threaded_blas(func: F) -> F:

@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from clothfold.exceptions import ClothfoldError, InvalidArgumentError, ShapeError
 from clothfold.learn._checks import matrix
-from clothfold.learn._jax import jax, jnp, single_threaded_blas
+from clothfold.learn._jax import batch_map, jax, jnp, single_threaded_blas
 
 __all__ = [
     "GPArrays",
@@ -249,7 +249,7 @@ def _exact_objective(theta: Any, x: Any, y: Any, mask: Any, curb_args: Any, e: i
     def one(yc: Any, le: Any, sf: Any, sn: Any) -> Any:
         return -_exact_lml(x, yc, mask, le, sf, sn) + _curb(le, sf, sn, *curb_args, p)
 
-    return jax.vmap(one, in_axes=(1, 0, 0, 0))(y, t[:, :d], t[:, d], t[:, d + 1]).sum()
+    return batch_map(one, y.T, t[:, :d], t[:, d], t[:, d + 1]).sum()
 
 
 def _fitc_objective(theta: Any, x: Any, y: Any, mask: Any, xu: Any, curb_args: Any, e: int, p: int) -> Any:
@@ -259,7 +259,7 @@ def _fitc_objective(theta: Any, x: Any, y: Any, mask: Any, xu: Any, curb_args: A
     def one(yc: Any, le: Any, sf: Any, sn: Any) -> Any:
         return -_fitc_lml(x, yc, mask, xu, le, sf, sn) + _curb(le, sf, sn, *curb_args, p)
 
-    return jax.vmap(one, in_axes=(1, 0, 0, 0))(y, t[:, :d], t[:, d], t[:, d + 1]).sum()
+    return batch_map(one, y.T, t[:, :d], t[:, d], t[:, d + 1]).sum()
 
 
 _exact_value_and_grad = jax.jit(jax.value_and_grad(_exact_objective), static_argnames=("e", "p"))
@@ -283,9 +283,12 @@ def _pad(x: NDArray[np.float64], y: NDArray[np.float64], bucket: int) -> tuple[A
 def log_marginal_likelihood(x: ArrayLike, y: ArrayLike, hyper: GPHyperparameters) -> NDArray[np.float64]:
     """Exact log marginal likelihood ``log p(y_e | X)`` of each output ``e`` at ``hyper``."""
     xs, ys = _data(x, y, 1)
-    f = jax.vmap(_exact_lml, in_axes=(None, 1, None, 0, 0, 0))
     ones = jnp.ones(xs.shape[0])
-    return np.asarray(f(xs, ys, ones, hyper.log_lengthscales, hyper.log_signal_std, hyper.log_noise_std))
+
+    def one(yc: Any, le: Any, sf: Any, sn: Any) -> Any:
+        return _exact_lml(xs, yc, ones, le, sf, sn)
+
+    return np.asarray(batch_map(one, ys.T, hyper.log_lengthscales, hyper.log_signal_std, hyper.log_noise_std))
 
 
 def fitc_log_marginal_likelihood(
@@ -294,9 +297,12 @@ def fitc_log_marginal_likelihood(
     """FITC log marginal likelihood of each output at ``hyper`` with inducing inputs ``inducing``."""
     xs, ys = _data(x, y, 1)
     xu = matrix("inducing", inducing, cols=xs.shape[1])
-    f = jax.vmap(_fitc_lml, in_axes=(None, 1, None, None, 0, 0, 0))
     ones = jnp.ones(xs.shape[0])
-    return np.asarray(f(xs, ys, ones, xu, hyper.log_lengthscales, hyper.log_signal_std, hyper.log_noise_std))
+
+    def one(yc: Any, le: Any, sf: Any, sn: Any) -> Any:
+        return _fitc_lml(xs, yc, ones, xu, le, sf, sn)
+
+    return np.asarray(batch_map(one, ys.T, hyper.log_lengthscales, hyper.log_signal_std, hyper.log_noise_std))
 
 
 def _data(x: ArrayLike, y: ArrayLike, min_points: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from clothfold.learn._jax import jax, jnp
+from clothfold.learn._jax import batch_map, jax, jnp
 
 __all__ = [
     "extend_joint",
@@ -123,9 +123,13 @@ def gp_moments_with_weights(
     nu = inputs - m
     ell2 = jnp.exp(2.0 * log_lengthscales)
     log_sf2 = 2.0 * log_signal_std
+
     # First moments: t_a = (S + Λ_a)⁻¹ ν and |S Λ_a⁻¹ + I| = |S + Λ_a| / |Λ_a|.
-    chol_a = jnp.linalg.cholesky(s[None] + ell2[:, :, None] * eye)
-    t = jax.vmap(lambda c: jax.scipy.linalg.cho_solve((c, True), nu.T).T)(chol_a)
+    def first(l2: Any) -> tuple[Any, Any]:
+        c = jnp.linalg.cholesky(s + l2[:, None] * eye)
+        return c, jax.scipy.linalg.cho_solve((c, True), nu.T).T
+
+    chol_a, t = batch_map(first, ell2)
     logdet_b = 2.0 * jnp.log(jnp.diagonal(chol_a, axis1=1, axis2=2)).sum(1) - jnp.log(ell2).sum(1)
     lb = jnp.exp(log_sf2[:, None] - 0.5 * logdet_b[:, None] - 0.5 * (nu[None] * t).sum(2)) * beta.T
     mean = lb.sum(1)
@@ -136,9 +140,13 @@ def gp_moments_with_weights(
     zeta = nu[None] / ell2[:, None, :]
     logk = log_sf2[:, None] - 0.5 * (nu[None] * zeta).sum(2)
     ph = jnp.sqrt(1.0 / select(ell2, ia) + 1.0 / select(ell2, ib))
-    chol = jnp.linalg.cholesky(s[None] * ph[:, :, None] * ph[:, None, :] + eye)
+
+    def second(p: Any) -> tuple[Any, Any]:
+        c = jnp.linalg.cholesky(s * p[:, None] * p[None, :] + eye)
+        return c, jax.scipy.linalg.cho_solve((c, True), eye)
+
+    chol, binv = batch_map(second, ph)
     logdet_r = 2.0 * jnp.log(jnp.diagonal(chol, axis1=1, axis2=2)).sum(1)
-    binv = jax.vmap(lambda c: jax.scipy.linalg.cho_solve((c, True), eye))(chol)
     tmat = (eye - binv) / ph[:, :, None] / ph[:, None, :]
     tmat = 0.5 * (tmat + jnp.swapaxes(tmat, 1, 2))
     za, zb = select(zeta, ia), select(zeta, ib)

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from clothfold.exceptions import InvalidArgumentError
-from clothfold.learn._jax import jax, jnp
+from clothfold.learn._jax import batch_map, jax, jnp
 from clothfold.learn.moments import gp_moments
 
 __all__ = ["LinearPolicy", "RbfPolicy", "saturate"]
@@ -69,8 +69,9 @@ class RbfPolicy:
         z = c[None] / jnp.exp(params["log_lengthscales"])[:, None, :]
         sq = ((z[:, :, None, :] - z[:, None, :, :]) ** 2).sum(-1)
         k = jnp.exp(-0.5 * sq) + self.noise_std**2 * jnp.eye(n)
-        chol = jnp.linalg.cholesky(k)
-        cols = jax.vmap(lambda c, y: jax.scipy.linalg.cho_solve((c, True), y))(chol, params["targets"].T)
+        cols = batch_map(
+            lambda kk, y: jax.scipy.linalg.cho_solve((jnp.linalg.cholesky(kk), True), y), k, params["targets"].T
+        )
         return cols.T
 
     def prepare(self, params: dict[str, Any]) -> dict[str, Any]:

@@ -17,16 +17,23 @@ from clothfold.sim.scene import Grasp, Scene
 
 __all__ = ["DEFAULT_SUBSTEPS", "SimResult", "SimState", "SimStats", "simulate", "simulate_many"]
 
-Integrator = Literal["xpbd", "symplectic_euler", "pd"]
+Integrator = Literal["xpbd", "symplectic_euler", "pd", "implicit"]
 Record = Literal["markers", "positions", "velocities"]
 
 #: Substeps per output frame when none are given: XPBD at 120 Hz needs few (chosen by the
 #: benchmark's strain criterion, see the README, cloth simulator section); the explicit reference needs many;
-#: projective dynamics (implicit) is stable at one, but needs a few for the strain criterion.
-DEFAULT_SUBSTEPS: dict[str, int] = {"xpbd": 8, "symplectic_euler": 200, "pd": 2}
+#: projective dynamics (implicit) is stable at one, but needs a few for the strain criterion;
+#: so does implicit Euler with conjugate gradients.
+DEFAULT_SUBSTEPS: dict[str, int] = {"xpbd": 8, "symplectic_euler": 200, "pd": 2, "implicit": 2}
 
 #: Local-global iterations per substep of projective dynamics when none are given.
 DEFAULT_ITERATIONS = 10
+
+#: Implicit Euler's conjugate gradients stop once the preconditioned residual has fallen to this
+#: fraction of its start value ...
+DEFAULT_CG_TOLERANCE = 1e-3
+#: ... or after this many iterations, whichever comes first.
+DEFAULT_CG_MAX_ITERATIONS = 200
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,6 +54,7 @@ class SimStats:
         contacts: particles touching the table or an obstacle at the last frame.
         self_contacts: particle-triangle self-contacts at the last frame.
         wall_time: wall-clock seconds (the only output that varies between identical runs).
+        cg_iterations: conjugate-gradient iterations in all (``integrator="implicit"``; else 0).
     """
 
     substeps: int
@@ -54,6 +62,7 @@ class SimStats:
     contacts: int
     self_contacts: int
     wall_time: float
+    cg_iterations: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,6 +100,8 @@ def _spec(
     max_speed: float,
     state: SimState | None,
     iterations: int = DEFAULT_ITERATIONS,
+    cg_tolerance: float = DEFAULT_CG_TOLERANCE,
+    cg_max_iterations: int = DEFAULT_CG_MAX_ITERATIONS,
 ) -> dict[str, Any]:
     if not isinstance(cloth, Cloth):
         raise InvalidArgumentError("cloth: must be a clothfold.sim.Cloth", "cloth")
@@ -112,8 +123,24 @@ def _spec(
         raise InvalidArgumentError(f"substeps: must be an int >= 1, got {substeps!r}", "substeps")
     if isinstance(iterations, bool) or not isinstance(iterations, int | np.integer) or iterations < 1:
         raise InvalidArgumentError(f"iterations: must be an int >= 1, got {iterations!r}", "iterations")
+    if (
+        isinstance(cg_max_iterations, bool)
+        or not isinstance(cg_max_iterations, int | np.integer)
+        or not 1 <= cg_max_iterations <= 100_000
+    ):
+        raise InvalidArgumentError(
+            f"cg_max_iterations: must be an int in 1..100000, got {cg_max_iterations!r}", "cg_max_iterations"
+        )
+    if (
+        isinstance(cg_tolerance, bool)
+        or not isinstance(cg_tolerance, int | float | np.floating)
+        or not 0.0 < cg_tolerance < 1.0
+    ):
+        raise InvalidArgumentError(f"cg_tolerance: must be a number in (0, 1), got {cg_tolerance!r}", "cg_tolerance")
     options: dict[str, Any] = {
         "iterations": int(iterations),
+        "cg_tolerance": float(cg_tolerance),
+        "cg_max_iterations": int(cg_max_iterations),
         "duration": duration,
         "frame_rate": frame_rate,
         "substeps": int(steps),
@@ -167,6 +194,8 @@ def simulate(
     max_speed: float = 100.0,
     state: SimState | None = None,
     iterations: int = DEFAULT_ITERATIONS,
+    cg_tolerance: float = DEFAULT_CG_TOLERANCE,
+    cg_max_iterations: int = DEFAULT_CG_MAX_ITERATIONS,
 ) -> SimResult:
     """Simulates ``cloth`` in ``scene`` for ``duration`` seconds, output at ``frame_rate``.
 
@@ -176,7 +205,12 @@ def simulate(
     particles), ``"symplectic_euler"`` (the explicit reference, for validation; needs many
     substeps) or ``"pd"`` (projective dynamics, Liu et al. 2013: implicit Euler by ``iterations``
     local-global iterations per substep with a prefactored sparse Cholesky; it ignores the
-    springs' damping coefficients, its implicit step dissipates more). ``velocity_damping`` is a
+    springs' damping coefficients, its implicit step dissipates more) or ``"implicit"`` (implicit
+    Euler with conjugate gradients, Baraff & Witkin 1998: one linearised backward-Euler step per
+    substep with the springs' stretch and damping Jacobians, solved by block-Jacobi preconditioned
+    CG with the held particles as filtered constraints; CG stops when its preconditioned residual
+    has fallen to ``cg_tolerance`` times its start value, or after ``cg_max_iterations``
+    iterations). ``velocity_damping`` is a
     global rate (1/s), 0 by default. ``state`` starts from a previous run's ``final`` instead of
     the rest shape at rest.
 
@@ -207,6 +241,8 @@ def simulate(
         max_speed,
         state,
         iterations,
+        cg_tolerance,
+        cg_max_iterations,
     )
     return _result(_core.simulate(spec))
 
@@ -245,6 +281,8 @@ def _spec_from_kwargs(cloth: Cloth, args: dict[str, Any], k: int) -> dict[str, A
         "max_speed": 100.0,
         "state": None,
         "iterations": DEFAULT_ITERATIONS,
+        "cg_tolerance": DEFAULT_CG_TOLERANCE,
+        "cg_max_iterations": DEFAULT_CG_MAX_ITERATIONS,
     }
     unknown = set(args) - set(defaults)
     if unknown:
@@ -265,4 +303,6 @@ def _spec_from_kwargs(cloth: Cloth, args: dict[str, Any], k: int) -> dict[str, A
         a["max_speed"],
         a["state"],
         a["iterations"],
+        a["cg_tolerance"],
+        a["cg_max_iterations"],
     )

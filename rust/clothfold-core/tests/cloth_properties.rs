@@ -24,6 +24,7 @@ fn options(duration: f64) -> Options {
         velocity_damping: 0.0,
         long_range_attachments: true,
         iterations: 10,
+        cg: Default::default(),
         max_speed: 100.0,
         markers: Vec::new(),
         record_positions: true,

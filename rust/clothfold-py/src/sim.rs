@@ -1,6 +1,7 @@
 //! Bindings of `clothfold_core::cloth`: a simulation is described by a dict of plain values and
 //! float64 / int64 arrays (built by `clothfold.sim`), converted here, run with the GIL released.
 
+use clothfold_core::cloth::cg::Settings as CgSettings;
 use clothfold_core::cloth::{
     grid as core_grid, grid_springs, mesh_springs, simulate as core_simulate,
     simulate_many as core_many, Air, Cloth, Grasp, Integrator, Job, Marker, Material, Mesh,
@@ -352,6 +353,7 @@ fn job(spec: &Bound<'_, PyAny>) -> PyResult<Job> {
             )?,
             _ => 10,
         },
+        cg: cg_settings(&od)?,
         max_speed: real(&od, "max_speed")?,
         markers,
         record_positions: flag(&od, "record_positions")?,
@@ -365,6 +367,24 @@ fn job(spec: &Bound<'_, PyAny>) -> PyResult<Job> {
         grasps,
         options,
     })
+}
+
+/// The conjugate-gradient settings of implicit Euler: `cg_tolerance` and `cg_max_iterations`,
+/// each defaulted when absent or None.
+fn cg_settings(od: &Bound<'_, PyDict>) -> PyResult<CgSettings> {
+    let mut settings = CgSettings::default();
+    if let Some(v) = od.get_item("cg_tolerance")?.filter(|v| !v.is_none()) {
+        settings.tolerance = v
+            .extract::<f64>()
+            .map_err(|_| to_py(Error::invalid("cg_tolerance", "must be a number")))?;
+    }
+    if let Some(v) = od.get_item("cg_max_iterations")?.filter(|v| !v.is_none()) {
+        let cap = v
+            .extract::<i64>()
+            .map_err(|_| to_py(Error::invalid("cg_max_iterations", "must be an int")))?;
+        settings.max_iterations = count("cg_max_iterations", cap)?;
+    }
+    Ok(settings)
 }
 
 fn stack<'py>(py: Python<'py>, data: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
@@ -399,6 +419,7 @@ fn output<'py>(py: Python<'py>, r: SimOutput, n: usize, k: usize) -> PyResult<Bo
     s.set_item("max_strain", r.stats.max_strain)?;
     s.set_item("contacts", r.stats.contacts)?;
     s.set_item("self_contacts", r.stats.self_contacts)?;
+    s.set_item("cg_iterations", r.stats.cg_iterations)?;
     s.set_item("wall_time", r.stats.wall_time)?;
     d.set_item("stats", s)?;
     Ok(d)

@@ -2,6 +2,7 @@
 
 use nalgebra::Vector3;
 
+use crate::cloth::xpbd::Scratch;
 use crate::error::{Error, Result};
 
 /// The time-stepping method.
@@ -16,18 +17,22 @@ pub enum Integrator {
     /// Projective dynamics / fast mass-spring (Liu et al. 2013): implicit Euler by local–global
     /// iterations with a prefactored sparse Cholesky ([`crate::cloth::pd`]).
     ProjectiveDynamics,
+    /// Implicit (backward) Euler linearised once per substep, solved by filtered, preconditioned
+    /// conjugate gradients (Baraff & Witkin 1998, [`crate::cloth::implicit`]).
+    Implicit,
 }
 
 impl Integrator {
-    /// Parses `"xpbd"`, `"symplectic_euler"` or `"pd"`.
+    /// Parses `"xpbd"`, `"symplectic_euler"`, `"pd"` or `"implicit"`.
     pub fn parse(name: &str) -> Result<Integrator> {
         match name {
             "xpbd" => Ok(Integrator::Xpbd),
             "symplectic_euler" => Ok(Integrator::SymplecticEuler),
             "pd" => Ok(Integrator::ProjectiveDynamics),
+            "implicit" => Ok(Integrator::Implicit),
             other => Err(Error::invalid(
                 "integrator",
-                format!("must be 'xpbd', 'symplectic_euler' or 'pd', got {other:?}"),
+                format!("must be 'xpbd', 'symplectic_euler', 'pd' or 'implicit', got {other:?}"),
             )),
         }
     }
@@ -61,3 +66,22 @@ pub struct Substep<'a> {
 /// The contact stage: projects the predicted positions (first argument) out of the table,
 /// obstacles and other layers, given the positions at the start of the substep (second).
 pub type Collide<'a> = dyn FnMut(&mut [Vector3<f64>], &[Vector3<f64>]) + 'a;
+
+/// The end of a substep of the methods that predict positions (projective dynamics, implicit
+/// Euler): `collide` projects the predicted positions `scratch.p` out of the table, obstacles and
+/// other layers (with friction), then `v = (p − x_prev) / h` and `x = p`.
+pub fn finish(h: f64, state: &mut State, scratch: &mut Scratch, collide: &mut Collide<'_>) {
+    let p = &mut scratch.p;
+    collide(p, &scratch.x_prev);
+    let inv_h = 1.0 / h;
+    for (((x, v), p), x_prev) in state
+        .x
+        .iter_mut()
+        .zip(state.v.iter_mut())
+        .zip(p.iter())
+        .zip(&scratch.x_prev)
+    {
+        *v = (p - x_prev) * inv_h;
+        *x = *p;
+    }
+}

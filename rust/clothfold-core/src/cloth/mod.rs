@@ -1,12 +1,14 @@
 //! The cloth simulator: a mass-spring sheet with air drag, table and obstacle contact with
-//! friction, self-collision, grasps and markers, stepped by XPBD (production) or symplectic
-//! Euler (reference).
+//! friction, self-collision, grasps and markers, stepped by XPBD (production), projective
+//! dynamics, implicit Euler with conjugate gradients, or symplectic Euler (reference).
 
 pub mod aero;
 pub mod attachments;
+pub mod cg;
 pub mod contact;
 pub mod envelope;
 pub mod grasp;
+pub mod implicit;
 pub mod integrator;
 pub mod markers;
 pub mod mesh;

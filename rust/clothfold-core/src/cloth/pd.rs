@@ -15,7 +15,7 @@
 use nalgebra::Vector3;
 
 use crate::cloth::envelope::Envelope;
-use crate::cloth::integrator::{Collide, State, Substep};
+use crate::cloth::integrator::{finish, Collide, State, Substep};
 use crate::cloth::springs::Spring;
 use crate::cloth::xpbd::{predict, Scratch};
 use crate::error::Result;
@@ -171,18 +171,7 @@ pub fn step(
             }
         }
     }
-    collide(p, &scratch.x_prev);
-    let inv_h = 1.0 / h;
-    for (((x, v), p), x_prev) in state
-        .x
-        .iter_mut()
-        .zip(state.v.iter_mut())
-        .zip(p.iter())
-        .zip(&scratch.x_prev)
-    {
-        *v = (p - x_prev) * inv_h;
-        *x = *p;
-    }
+    finish(h, state, scratch, collide);
 }
 
 #[cfg(test)]

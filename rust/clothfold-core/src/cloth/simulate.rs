@@ -15,7 +15,7 @@ use crate::cloth::mesh::Mesh;
 use crate::cloth::obstacles::{Obstacle, Obstacles};
 use crate::cloth::self_collision::SelfCollision;
 use crate::cloth::springs::{Spring, SpringKind};
-use crate::cloth::{pd, symplectic, xpbd};
+use crate::cloth::{cg, implicit, pd, symplectic, xpbd};
 use crate::error::{Error, Result};
 
 /// The cloth: its mesh, its springs and its thickness.
@@ -62,6 +62,9 @@ pub struct Options {
     pub long_range_attachments: bool,
     /// Local–global iterations per substep of projective dynamics (ignored by the others).
     pub iterations: usize,
+    /// Tolerance and iteration cap of the conjugate gradients of implicit Euler (ignored by the
+    /// others).
+    pub cg: cg::Settings,
     /// Speed (m/s) beyond which the simulation is declared exploded.
     pub max_speed: f64,
     /// Markers to record every frame.
@@ -87,6 +90,8 @@ pub struct Stats {
     pub contacts: usize,
     /// Particle–triangle self-contacts at the last frame.
     pub self_contacts: usize,
+    /// Conjugate-gradient iterations in all (implicit Euler; 0 for the other methods).
+    pub cg_iterations: usize,
     /// Wall-clock time of the run (s); the only output that differs between identical runs.
     pub wall_time: f64,
 }
@@ -152,6 +157,7 @@ fn validate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> Resu
             format!("must be in 1..=10000, got {}", o.iterations),
         ));
     }
+    o.cg.validate()?;
     if !(o.velocity_damping.is_finite()
         && o.velocity_damping >= 0.0
         && o.velocity_damping * o.frame_rate.recip() / (o.substeps as f64) < 1.0)
@@ -297,6 +303,8 @@ pub fn simulate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> 
         )?),
         _ => None,
     };
+    let mut backward = (o.integrator == Integrator::Implicit)
+        .then(|| implicit::Solver::new(&cloth.springs, &mesh.mass, o.cg));
     let mut offsets: Vec<Vec<Vector3<f64>>> = grasps
         .iter()
         .map(|g| vec![Vector3::zeros(); g.particles.len()])
@@ -490,6 +498,11 @@ pub fn simulate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> 
                         pd::step(solver, &step, &mut state, &mut scratch, &mut collide);
                     }
                 }
+                Integrator::Implicit => {
+                    if let Some(solver) = &mut backward {
+                        implicit::step(solver, &step, &mut state, &mut scratch, &mut collide);
+                    }
+                }
             }
             if last {
                 contacts = c_count;
@@ -517,6 +530,7 @@ pub fn simulate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> 
             max_strain,
             contacts,
             self_contacts,
+            cg_iterations: backward.as_ref().map_or(0, |s| s.iterations()),
             wall_time: clock.elapsed().as_secs_f64(),
         },
     })

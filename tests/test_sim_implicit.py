@@ -1,0 +1,202 @@
+"""Implicit Euler with conjugate gradients (``integrator="implicit"``) against the same physics
+as the other integrators."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.special import j0
+
+from clothfold.exceptions import InvalidArgumentError
+from clothfold.sim import Air, Cloth, Grasp, Material, Scene, SimState, Table, simulate, simulate_many
+
+G = 9.81
+SOFT = Material(areal_density=0.2, stretch=300.0, shear=30.0, bending=1e-6, damping_time=0.0, thickness=0.004)
+
+
+def test_free_fall_matches_the_parabola() -> None:
+    """At 20 substeps (h = 1/2400 s) the scheme's own first-order error is h/t ≤ 8.3e-4 for t ≥ 0.5 s."""
+    cloth = Cloth.grid(0.3, 0.2, 4, 3, mass=0.05, origin=(0, 0, 50.0))
+    r = simulate(cloth, Scene(), duration=2.0, integrator="implicit", substeps=20, record=("positions",))
+    assert r.positions is not None
+    t = r.times
+    fall = 50.0 - r.positions[:, :, 2].mean(1)
+    exact = 0.5 * G * t**2
+    late = t >= 0.5
+    assert (np.abs(fall[late] - exact[late]) / exact[late]).max() <= 1e-3
+    np.testing.assert_allclose(r.positions[-1, :, :2], cloth.positions[:, :2], atol=1e-9)
+
+
+def test_flat_sheet_reaches_the_terminal_speed() -> None:
+    m, side = 0.02, 0.5
+    cloth = Cloth.grid(side, side, 8, 8, mass=m, origin=(0, 0, 100.0))
+    air = Air(density=1.2, drag=1.2)
+    r = simulate(cloth, Scene(air=air), duration=3.0, integrator="implicit", substeps=4, record=("velocities",))
+    assert r.velocities is not None
+    vz = r.velocities[:, :, 2].mean(1)
+    terminal = np.sqrt(2 * m * G / (air.density * air.drag * side * side))
+    assert abs(-vz[r.times >= 2.5].mean() - terminal) / terminal <= 0.05
+    assert np.all(-vz[1:] <= terminal * 1.05)
+
+
+def chain_omega(substeps: int) -> float:
+    length, rows = 1.0, 41
+    chain = Material(areal_density=0.2, stretch=2e4, shear=0.0, bending=0.0, damping_time=0.0, thickness=0.002)
+    strip = Cloth.grid(0.01, length, 2, rows, material=chain, origin=(0, 0, 1.5), plane="xz", markers=None)
+    top = [2 * (rows - 1), 2 * rows - 1]
+    x0 = strip.positions.copy()
+    s = x0[:, 2] - x0[:, 2].min()
+    x0[:, 1] += 0.02 * j0(2.4048 * np.sqrt(s / length))
+    r = simulate(
+        strip,
+        Scene(),
+        [Grasp(particles=top, path=x0[top][None])],
+        duration=8.0,
+        substeps=substeps,
+        integrator="implicit",
+        record=("positions",),
+        state=SimState(x0, np.zeros_like(x0)),
+    )
+    assert r.positions is not None
+    bottom = r.positions[:, :2, 1].mean(1)
+    crossings = np.nonzero(np.diff(np.sign(bottom)) != 0)[0]
+    assert len(crossings) >= 8
+    tc = r.times[crossings] - bottom[crossings] * (r.times[1] - r.times[0]) / (
+        bottom[crossings + 1] - bottom[crossings]
+    )
+    return float(2 * np.pi / (2 * np.mean(np.diff(tc))))
+
+
+def test_hanging_strip_swings_at_the_chain_frequency() -> None:
+    expected = 1.2024 * np.sqrt(G / 1.0)
+    assert abs(chain_omega(4) - expected) / expected <= 0.05
+
+
+def test_energy_never_grows() -> None:
+    """Spring damping, drag and contact off: backward Euler only dissipates."""
+    cloth = Cloth.grid(0.3, 0.3, 6, 6, material=SOFT, origin=(0, 0, 1.0), markers=None)
+    r = simulate(
+        cloth,
+        Scene(),
+        [Grasp(particles=[0], path=cloth.positions[[0]])],
+        duration=2.0,
+        integrator="implicit",
+        substeps=2,
+        record=("positions", "velocities"),
+    )
+    assert r.positions is not None and r.velocities is not None
+    m, s = cloth.masses, cloth.springs()
+    i, j = s["pairs"].T
+    stretch = np.linalg.norm(r.positions[:, j] - r.positions[:, i], axis=2) - s["rest"]
+    e = (
+        0.5 * (m * (r.velocities**2).sum(2)).sum(1)
+        + G * (m * r.positions[:, :, 2]).sum(1)
+        + 0.5 * (s["stiffness"] * stretch**2).sum(1)
+    )
+    scale = cloth.mass * G * 0.3 * np.sqrt(2)
+    assert np.all(e - e[0] <= 1e-3 * scale)
+    assert np.all(np.diff(e) <= 1e-3 * scale)
+    assert e[-1] < e[0] - 0.1 * scale  # implicit Euler dissipates
+
+
+def test_dropped_cloth_comes_to_rest_on_the_table_and_grasps_hold() -> None:
+    cloth = Cloth.grid(0.4, 0.4, 12, 12, mass=0.04, origin=(0, 0, 0.15))
+    table = Table(top=0.1, friction=0.5)
+    r = simulate(
+        cloth, Scene(table=table, air=Air()), duration=2.0, integrator="implicit", record=("positions", "velocities")
+    )
+    assert r.positions is not None
+    radius = cloth.material.thickness / 2
+    assert r.positions[:, :, 2].min() >= table.top + radius - 1e-9
+    assert np.abs(r.final.velocities).max() < 1e-3
+    np.testing.assert_allclose(r.final.positions[:, 2], table.top + radius, atol=1e-4)
+    # A held corner follows its path exactly (the CG's filter never moves it), and falls once
+    # released.
+    path = np.linspace(cloth.positions[[0]], cloth.positions[[0]] + [0.1, 0.0, 0.2], 61)
+    r = simulate(
+        cloth, Scene(), [Grasp([0], path, release=0.75)], duration=1.0, integrator="implicit", record=("positions",)
+    )
+    assert r.positions is not None
+    np.testing.assert_allclose(r.positions[1:61, 0], path[1:61, 0], atol=1e-12)
+    assert r.positions[-1, 0, 2] < path[-1, 0, 2] - 0.05
+
+
+def test_folded_cloth_keeps_its_layers_apart() -> None:
+    nx, ny = 25, 7
+    cloth = Cloth.grid(1.0, 0.3, nx, ny, mass=0.06, origin=(0, 0, 0.002), markers=None)
+    h = cloth.material.thickness
+    edge = [nx - 1 + nx * j for j in range(ny)]
+    t = np.arange(0, 241) / 120
+    theta = np.clip(t / 2.0, 0, 1) * (np.pi - 0.04)
+    path = np.empty((len(t), ny, 3))
+    path[:, :, 0] = 0.5 * np.cos(theta)[:, None]
+    path[:, :, 1] = cloth.positions[edge, 1]
+    path[:, :, 2] = h / 2 + 0.5 * np.sin(theta)[:, None]
+    scene = Scene(table=Table(top=0.0, friction=0.6), self_collision=True)
+    r = simulate(
+        cloth,
+        scene,
+        [Grasp(edge, path, release=2.0)],
+        duration=3.0,
+        integrator="implicit",
+        substeps=8,
+        record=("positions",),
+    )
+    assert r.positions is not None
+    top, bottom = cloth.positions[:, 0] > 0.05, cloth.positions[:, 0] < -0.05
+    for frame in range(240, len(r.times), 4):
+        x = r.positions[frame]
+        over = top & (x[:, 0] < -0.06) & (x[:, 0] > -0.46) & (np.abs(x[:, 1]) < 0.13)
+        assert over.sum() > 20
+        d = np.linalg.norm(x[over, None, :2] - x[None, bottom, :2], axis=2)
+        assert (x[over, 2] - x[bottom][np.argmin(d, axis=1), 2]).min() >= h / 2
+
+
+def test_bit_identical_alone_or_batched() -> None:
+    cloth = Cloth.grid(0.5, 0.5, 10, 10, mass=0.05, origin=(0, 0, 0.3))
+    path = np.linspace(cloth.positions[[0, 9]], cloth.positions[[0, 9]] + [0.2, 0, 0.1], 60)
+    run = {
+        "cloth": cloth,
+        "scene": Scene(table=Table(), air=Air(velocity=(0.5, 0, 0)), self_collision=True),
+        "grasps": [Grasp([0, 9], path, release=0.8)],
+        "duration": 1.0,
+        "integrator": "implicit",
+        "record": ("markers", "positions"),
+    }
+    alone = simulate(**run)  # type: ignore[arg-type]
+    batch = simulate_many([{**run, "duration": 0.5}, run, run])
+    for r in (batch[1], batch[2]):
+        assert np.array_equal(r.markers, alone.markers)
+        assert r.positions is not None and alone.positions is not None
+        assert np.array_equal(r.positions, alone.positions)
+        assert np.array_equal(r.final.velocities, alone.final.velocities)
+        assert r.stats.cg_iterations == alone.stats.cg_iterations
+
+
+def test_cg_settings_are_used_and_reported() -> None:
+    cloth = Cloth.grid(0.3, 0.3, 8, 8, mass=0.02, origin=(0, 0, 0.3))
+    hold = [Grasp([0, 7], cloth.positions[[0, 7]])]
+    capped = simulate(cloth, Scene(), hold, duration=0.2, integrator="implicit", substeps=2, cg_max_iterations=3)
+    assert 0 < capped.stats.cg_iterations <= 3 * capped.stats.substeps
+    loose = simulate(cloth, Scene(), hold, duration=0.2, integrator="implicit", substeps=2, cg_tolerance=0.1)
+    tight = simulate(cloth, Scene(), hold, duration=0.2, integrator="implicit", substeps=2, cg_tolerance=1e-6)
+    assert loose.stats.cg_iterations < tight.stats.cg_iterations
+    assert simulate(cloth, Scene(), hold, duration=0.2).stats.cg_iterations == 0
+
+
+@pytest.mark.parametrize("tolerance", [0.0, -1e-3, float("nan"), 1.0, "0.01", True])
+def test_bad_cg_tolerance_is_refused(tolerance: object) -> None:
+    cloth = Cloth.grid(0.2, 0.2, 3, 3, mass=0.01)
+    with pytest.raises(InvalidArgumentError, match="cg_tolerance") as info:
+        simulate(cloth, integrator="implicit", duration=0.1, cg_tolerance=tolerance)  # type: ignore[arg-type]
+    assert info.value.argument == "cg_tolerance"
+    with pytest.raises(InvalidArgumentError, match="cg_tolerance"):
+        simulate_many([{"cloth": cloth, "integrator": "implicit", "duration": 0.1, "cg_tolerance": tolerance}])
+
+
+@pytest.mark.parametrize("cap", [0, -1, 1.5, True, 10**6])
+def test_bad_cg_max_iterations_are_refused(cap: object) -> None:
+    cloth = Cloth.grid(0.2, 0.2, 3, 3, mass=0.01)
+    with pytest.raises(InvalidArgumentError, match="cg_max_iterations") as info:
+        simulate(cloth, integrator="implicit", duration=0.1, cg_max_iterations=cap)  # type: ignore[arg-type]
+    assert info.value.argument == "cg_max_iterations"

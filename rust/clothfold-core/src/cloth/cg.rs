@@ -187,24 +187,29 @@ pub fn solve(
     let mut iterations = 0;
     while iterations < settings.max_iterations && delta > target && delta > 0.0 {
         system.apply(c, q);
-        filter(filters, q);
+        // c is filtered and each S_i symmetric, so cᵀ q = cᵀ S q: the dot before the filter.
         let curvature = dot(c, q);
+        filter(filters, q);
         // A direction without positive curvature (only a zero one, in rounding) ends the solve.
         if curvature.is_nan() || curvature <= 0.0 {
             break;
         }
         let alpha = delta / curvature;
-        for (x, c) in x.iter_mut().zip(c.iter()) {
+        // One pass for x, r, s = P⁻¹ r and rᵀ s (r is filtered, so rᵀ S P⁻¹ r = rᵀ P⁻¹ r).
+        let mut next = 0.0;
+        for ((((x, c), r), q), (s, p)) in x
+            .iter_mut()
+            .zip(c.iter())
+            .zip(r.iter_mut())
+            .zip(q.iter())
+            .zip(s.iter_mut().zip(inverse.iter()))
+        {
             *x += c * alpha;
-        }
-        for (r, q) in r.iter_mut().zip(q.iter()) {
             *r -= q * alpha;
-        }
-        for ((s, p), r) in s.iter_mut().zip(inverse.iter()).zip(r.iter()) {
-            *s = p * r;
+            *s = p * *r;
+            next += r.dot(s);
         }
         filter(filters, s);
-        let next = dot(r, s);
         let beta = next / delta;
         for (c, s) in c.iter_mut().zip(s.iter()) {
             *c = s + *c * beta;

@@ -9,7 +9,9 @@ on a shared machine do not inflate it), the substeps found, the strain, and each
 to ours.
 
 Ours is run twice: XPBD (the default integrator) and projective dynamics (``integrator="pd"``,
-10 local-global iterations per substep), both with air drag and self-collision on. Peers: a
+10 local-global iterations per substep), both with air drag and self-collision on. A third,
+implicit Euler with conjugate gradients (``integrator="implicit"``, default CG settings), is
+printed in a table of its own after the growth table, with its ratios to XPBD and PD. Peers: a
 vectorised numpy mass-spring with symplectic Euler (the same springs and masses as ours), and
 PyBullet's btSoftBody cloth (mass-spring soft body, anchors at the two corners, a plane). MuJoCo
 and Warp/Newton are not installed here and are not run. Everything runs on one core
@@ -77,6 +79,11 @@ def run_ours(n: int, substeps: int, duration: float, integrator: str = "xpbd") -
 
 def run_pd(n: int, substeps: int, duration: float) -> tuple[float, float, float]:
     return run_ours(n, substeps, duration, "pd")
+
+
+def run_implicit(n: int, substeps: int, duration: float) -> tuple[float, float, float]:
+    """Implicit Euler + CG (``integrator="implicit"``) at its default CG tolerance and cap."""
+    return run_ours(n, substeps, duration, "implicit")
 
 
 def run_numpy(n: int, substeps: int, duration: float) -> tuple[float, float, float]:
@@ -203,6 +210,7 @@ def main() -> None:
     steps = [1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 48, 64]
     explicit = [10, 15, 20, 30, 40, 60, 80, 120, 160, 240, 320, 480, 640, 960, 1280, 1920, 2560]
     rows = []
+    implicit: list[tuple[int, Found | None, Found | None, Found | None]] = []
     last: dict[str, Found | None] = {"xpbd": None, "pd": None, "numpy": None, "bullet": None}
     for n in sorted(args.sizes):
         ours = fewest_substeps(run_ours, n, from_previous(steps, last["xpbd"]), DURATION)
@@ -220,6 +228,9 @@ def main() -> None:
         )
         last = {"xpbd": ours, "pd": pd, "numpy": numpy_peer, "bullet": bullet}
         rows.append((n, ours, pd, numpy_peer, bullet, peer_duration))
+        previous = implicit[-1][1] if implicit else None
+        found = fewest_substeps(run_implicit, n, from_previous(steps, previous), DURATION) if n <= 64 else None
+        implicit.append((n, found, ours, pd))
         print(f"  measured {n}^2", flush=True)
     head = "s/s  substeps strain  ratio"
     print(
@@ -255,6 +266,25 @@ def main() -> None:
         for a, b in zip(now[:4], before[:4], strict=True):
             cells.append(f"{a[1] / b[1]:7.1f}x [{a[0]:>3}]" if a and b else f"{'-':>14}")
         print(f"{n:>4}^2 | " + " | ".join(f"{c:>14}" for c in cells))
+    print_implicit(implicit)
+
+
+def print_implicit(implicit: list[tuple[int, Found | None, Found | None, Found | None]]) -> None:
+    """The third of ours, implicit Euler + CG, against XPBD and PD at the same sizes."""
+    print()
+    print("clothfold implicit Euler + CG (default tolerance 1e-3, at most 200 iterations)")
+    print(f"{'size':>6} | {'s/s':>8} {'substeps':>8} {'strain':>7} | {'/ xpbd':>7} {'/ pd':>7} | {'growth':>7}")
+    before: Found | None = None
+    for n, found, ours, pd in implicit:
+        if found is None:
+            print(f"{n:>4}^2 | {'not stable':>25} |")
+            before = None
+            continue
+        s, cost, worst, _ = found
+        ratios = [f"{cost / r[1]:6.1f}x" if r else f"{'-':>7}" for r in (ours, pd)]
+        growth = f"{cost / before[1]:6.1f}x" if before else f"{'-':>7}"
+        print(f"{n:>4}^2 | {cost:8.4f} {s:8d} {worst:7.3f} | {ratios[0]} {ratios[1]} | {growth}")
+        before = found
 
 
 if __name__ == "__main__":

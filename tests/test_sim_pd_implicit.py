@@ -1,6 +1,9 @@
-"""Projective dynamics (``integrator="pd"``) against the same physics as the other integrators."""
+"""The implicit integrators, projective dynamics (``integrator="pd"``) and implicit Euler with
+conjugate gradients (``integrator="implicit"``), against the same physics as the others."""
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 import pytest
@@ -11,11 +14,19 @@ from clothfold.sim import Air, Cloth, Grasp, Material, Scene, SimState, Table, s
 
 G = 9.81
 SOFT = Material(areal_density=0.2, stretch=300.0, shear=30.0, bending=1e-6, damping_time=0.0, thickness=0.004)
+METHODS = ["pd", "implicit"]
 
 
-def test_free_fall_matches_the_parabola() -> None:
+def settings(integrator: str, pd: dict[str, Any], implicit: dict[str, Any]) -> dict[str, Any]:
+    """The integrator and its settings for one scene."""
+    return {"integrator": integrator, **(pd if integrator == "pd" else implicit)}
+
+
+@pytest.mark.parametrize("integrator", METHODS)
+def test_free_fall_matches_the_parabola(integrator: str) -> None:
+    """At 20 substeps (h = 1/2400 s) the schemes' own first-order error is h/t ≤ 8.3e-4 for t ≥ 0.5 s."""
     cloth = Cloth.grid(0.3, 0.2, 4, 3, mass=0.05, origin=(0, 0, 50.0))
-    r = simulate(cloth, Scene(), duration=2.0, integrator="pd", substeps=20, record=("positions",))
+    r = simulate(cloth, Scene(), duration=2.0, integrator=integrator, substeps=20, record=("positions",))  # type: ignore[arg-type]
     assert r.positions is not None
     t = r.times
     fall = 50.0 - r.positions[:, :, 2].mean(1)
@@ -25,13 +36,13 @@ def test_free_fall_matches_the_parabola() -> None:
     np.testing.assert_allclose(r.positions[-1, :, :2], cloth.positions[:, :2], atol=1e-9)
 
 
-def test_flat_sheet_reaches_the_terminal_speed() -> None:
+@pytest.mark.parametrize("integrator", METHODS)
+def test_flat_sheet_reaches_the_terminal_speed(integrator: str) -> None:
     m, side = 0.02, 0.5
     cloth = Cloth.grid(side, side, 8, 8, mass=m, origin=(0, 0, 100.0))
     air = Air(density=1.2, drag=1.2)
-    r = simulate(
-        cloth, Scene(air=air), duration=3.0, integrator="pd", substeps=8, iterations=40, record=("velocities",)
-    )
+    how = settings(integrator, {"substeps": 8, "iterations": 40}, {"substeps": 4})
+    r = simulate(cloth, Scene(air=air), duration=3.0, record=("velocities",), **how)
     assert r.velocities is not None
     vz = r.velocities[:, :, 2].mean(1)
     terminal = np.sqrt(2 * m * G / (air.density * air.drag * side * side))
@@ -39,7 +50,7 @@ def test_flat_sheet_reaches_the_terminal_speed() -> None:
     assert np.all(-vz[1:] <= terminal * 1.05)
 
 
-def chain_omega(substeps: int, iterations: int) -> float:
+def chain_omega(**how: Any) -> float:
     length, rows = 1.0, 41
     chain = Material(areal_density=0.2, stretch=2e4, shear=0.0, bending=0.0, damping_time=0.0, thickness=0.002)
     strip = Cloth.grid(0.01, length, 2, rows, material=chain, origin=(0, 0, 1.5), plane="xz", markers=None)
@@ -52,11 +63,9 @@ def chain_omega(substeps: int, iterations: int) -> float:
         Scene(),
         [Grasp(particles=top, path=x0[top][None])],
         duration=8.0,
-        substeps=substeps,
-        integrator="pd",
-        iterations=iterations,
         record=("positions",),
         state=SimState(x0, np.zeros_like(x0)),
+        **how,
     )
     assert r.positions is not None
     bottom = r.positions[:, :2, 1].mean(1)
@@ -68,19 +77,23 @@ def chain_omega(substeps: int, iterations: int) -> float:
     return float(2 * np.pi / (2 * np.mean(np.diff(tc))))
 
 
-def test_hanging_strip_swings_at_the_chain_frequency() -> None:
+@pytest.mark.parametrize("integrator", METHODS)
+def test_hanging_strip_swings_at_the_chain_frequency(integrator: str) -> None:
     expected = 1.2024 * np.sqrt(G / 1.0)
-    assert abs(chain_omega(4, 10) - expected) / expected <= 0.05
+    how = settings(integrator, {"substeps": 4, "iterations": 10}, {"substeps": 4})
+    assert abs(chain_omega(**how) - expected) / expected <= 0.05
 
 
-def test_energy_never_grows() -> None:
+@pytest.mark.parametrize("integrator", METHODS)
+def test_energy_never_grows(integrator: str) -> None:
+    """Spring damping, drag and contact off: the implicit steps only dissipate."""
     cloth = Cloth.grid(0.3, 0.3, 6, 6, material=SOFT, origin=(0, 0, 1.0), markers=None)
     r = simulate(
         cloth,
         Scene(),
         [Grasp(particles=[0], path=cloth.positions[[0]])],
         duration=2.0,
-        integrator="pd",
+        integrator=integrator,  # type: ignore[arg-type]
         substeps=2,
         record=("positions", "velocities"),
     )
@@ -95,29 +108,40 @@ def test_energy_never_grows() -> None:
     )
     scale = cloth.mass * G * 0.3 * np.sqrt(2)
     assert np.all(e - e[0] <= 1e-3 * scale)
+    # Implicit Euler's energy falls at every frame; PD's may rise between frames (by up to 0.11 %
+    # of the scale here, measured), never above the start.
+    rise = 0.0 if integrator == "implicit" else 2e-3
+    assert np.all(np.diff(e) <= rise * scale)
     assert e[-1] < e[0] - 0.1 * scale  # implicit Euler dissipates
 
 
-def test_dropped_cloth_comes_to_rest_on_the_table_and_grasps_hold() -> None:
+@pytest.mark.parametrize("integrator", METHODS)
+def test_dropped_cloth_comes_to_rest_on_the_table_and_grasps_hold(integrator: Any) -> None:
     cloth = Cloth.grid(0.4, 0.4, 12, 12, mass=0.04, origin=(0, 0, 0.15))
     table = Table(top=0.1, friction=0.5)
     r = simulate(
-        cloth, Scene(table=table, air=Air()), duration=2.0, integrator="pd", record=("positions", "velocities")
+        cloth, Scene(table=table, air=Air()), duration=2.0, integrator=integrator, record=("positions", "velocities")
     )
     assert r.positions is not None
     radius = cloth.material.thickness / 2
     assert r.positions[:, :, 2].min() >= table.top + radius - 1e-9
     assert np.abs(r.final.velocities).max() < 1e-3
-    # A held corner follows its path exactly, and releasing it refactors the system.
+    np.testing.assert_allclose(r.final.positions[:, 2], table.top + radius, atol=1e-4)
+    # A held corner follows its path exactly (PD refactors its system on release; implicit
+    # Euler's CG filter never moves a held particle), and falls once released.
     path = np.linspace(cloth.positions[[0]], cloth.positions[[0]] + [0.1, 0.0, 0.2], 61)
-    r = simulate(cloth, Scene(), [Grasp([0], path, release=0.75)], duration=1.0, integrator="pd", record=("positions",))
+    r = simulate(
+        cloth, Scene(), [Grasp([0], path, release=0.75)], duration=1.0, integrator=integrator, record=("positions",)
+    )
     assert r.positions is not None
     np.testing.assert_allclose(r.positions[1:61, 0], path[1:61, 0], atol=1e-12)
-    assert r.positions[-1, 0, 2] < path[-1, 0, 2] - 0.05  # falls once released
+    assert r.positions[-1, 0, 2] < path[-1, 0, 2] - 0.05
 
 
-def test_folded_cloth_keeps_its_layers_apart() -> None:
-    """At 8 substeps x 40 iterations; at 8 x 10 the unconverged springs let layers through."""
+@pytest.mark.parametrize("integrator", METHODS)
+def test_folded_cloth_keeps_its_layers_apart(integrator: str) -> None:
+    """PD at 8 substeps x 40 iterations (at 8 x 10 its unconverged springs let layers through);
+    implicit Euler at 8 substeps and its default CG settings."""
     nx, ny = 25, 7
     cloth = Cloth.grid(1.0, 0.3, nx, ny, mass=0.06, origin=(0, 0, 0.002), markers=None)
     h = cloth.material.thickness
@@ -129,16 +153,8 @@ def test_folded_cloth_keeps_its_layers_apart() -> None:
     path[:, :, 1] = cloth.positions[edge, 1]
     path[:, :, 2] = h / 2 + 0.5 * np.sin(theta)[:, None]
     scene = Scene(table=Table(top=0.0, friction=0.6), self_collision=True)
-    r = simulate(
-        cloth,
-        scene,
-        [Grasp(edge, path, release=2.0)],
-        duration=3.0,
-        integrator="pd",
-        substeps=8,
-        iterations=40,
-        record=("positions",),
-    )
+    how = settings(integrator, {"substeps": 8, "iterations": 40}, {"substeps": 8})
+    r = simulate(cloth, scene, [Grasp(edge, path, release=2.0)], duration=3.0, record=("positions",), **how)
     assert r.positions is not None
     top, bottom = cloth.positions[:, 0] > 0.05, cloth.positions[:, 0] < -0.05
     for frame in range(240, len(r.times), 4):
@@ -149,14 +165,26 @@ def test_folded_cloth_keeps_its_layers_apart() -> None:
         assert (x[over, 2] - x[bottom][np.argmin(d, axis=1), 2]).min() >= h / 2
 
 
-def test_bit_identical_alone_or_batched() -> None:
+@pytest.mark.parametrize("integrator", METHODS)
+def test_bit_identical_alone_or_batched(integrator: str) -> None:
     cloth = Cloth.grid(0.5, 0.5, 10, 10, mass=0.05, origin=(0, 0, 0.3))
-    run = {"cloth": cloth, "scene": Scene(table=Table(), self_collision=True), "duration": 0.5, "integrator": "pd"}
+    path = np.linspace(cloth.positions[[0, 9]], cloth.positions[[0, 9]] + [0.2, 0, 0.1], 60)
+    run = {
+        "cloth": cloth,
+        "scene": Scene(table=Table(), air=Air(velocity=(0.5, 0, 0)), self_collision=True),
+        "grasps": [Grasp([0, 9], path, release=0.4)],
+        "duration": 0.5,
+        "integrator": integrator,
+        "record": ("markers", "positions"),
+    }
     alone = simulate(**run)  # type: ignore[arg-type]
-    batch = simulate_many([run, {**run, "duration": 0.2}, run])
-    for r in (batch[0], batch[2]):
+    batch = simulate_many([{**run, "duration": 0.2}, run, run])
+    for r in (batch[1], batch[2]):
         assert np.array_equal(r.markers, alone.markers)
+        assert r.positions is not None and alone.positions is not None
+        assert np.array_equal(r.positions, alone.positions)
         assert np.array_equal(r.final.velocities, alone.final.velocities)
+        assert r.stats.cg_iterations == alone.stats.cg_iterations
 
 
 @pytest.mark.parametrize("iterations", [0, -1, 1.5, True])
@@ -164,3 +192,32 @@ def test_bad_iterations_are_refused(iterations: object) -> None:
     cloth = Cloth.grid(0.2, 0.2, 3, 3, mass=0.01)
     with pytest.raises(InvalidArgumentError, match="iterations"):
         simulate(cloth, integrator="pd", duration=0.1, iterations=iterations)  # type: ignore[arg-type]
+
+
+def test_cg_settings_are_used_and_reported() -> None:
+    cloth = Cloth.grid(0.3, 0.3, 8, 8, mass=0.02, origin=(0, 0, 0.3))
+    hold = [Grasp([0, 7], cloth.positions[[0, 7]])]
+    capped = simulate(cloth, Scene(), hold, duration=0.2, integrator="implicit", substeps=2, cg_max_iterations=3)
+    assert 0 < capped.stats.cg_iterations <= 3 * capped.stats.substeps
+    loose = simulate(cloth, Scene(), hold, duration=0.2, integrator="implicit", substeps=2, cg_tolerance=0.1)
+    tight = simulate(cloth, Scene(), hold, duration=0.2, integrator="implicit", substeps=2, cg_tolerance=1e-6)
+    assert loose.stats.cg_iterations < tight.stats.cg_iterations
+    assert simulate(cloth, Scene(), hold, duration=0.2).stats.cg_iterations == 0
+
+
+@pytest.mark.parametrize("tolerance", [0.0, -1e-3, float("nan"), 1.0, "0.01", True])
+def test_bad_cg_tolerance_is_refused(tolerance: object) -> None:
+    cloth = Cloth.grid(0.2, 0.2, 3, 3, mass=0.01)
+    with pytest.raises(InvalidArgumentError, match="cg_tolerance") as info:
+        simulate(cloth, integrator="implicit", duration=0.1, cg_tolerance=tolerance)  # type: ignore[arg-type]
+    assert info.value.argument == "cg_tolerance"
+    with pytest.raises(InvalidArgumentError, match="cg_tolerance"):
+        simulate_many([{"cloth": cloth, "integrator": "implicit", "duration": 0.1, "cg_tolerance": tolerance}])
+
+
+@pytest.mark.parametrize("cap", [0, -1, 1.5, True, 10**6])
+def test_bad_cg_max_iterations_are_refused(cap: object) -> None:
+    cloth = Cloth.grid(0.2, 0.2, 3, 3, mass=0.01)
+    with pytest.raises(InvalidArgumentError, match="cg_max_iterations") as info:
+        simulate(cloth, integrator="implicit", duration=0.1, cg_max_iterations=cap)  # type: ignore[arg-type]
+    assert info.value.argument == "cg_max_iterations"

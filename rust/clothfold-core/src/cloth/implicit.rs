@@ -204,9 +204,13 @@ mod tests {
     use super::*;
     use crate::cloth::springs::SpringKind;
 
-    /// The force Jacobian `∂f/∂x` of the springs at `x`, dense `3N × 3N` (row-major), in the clamped
-    /// form the solver uses: for tests against finite differences.
-    fn stiffness_matrix(springs: &[Spring], x: &[Vector3<f64>]) -> Vec<f64> {
+    /// The spring forces (stretch and damping) at `(x, v)` and the blocks [`assemble`] makes for
+    /// a step of `h = 1`.
+    fn assembled(
+        springs: &[Spring],
+        x: &[Vector3<f64>],
+        v: &[Vector3<f64>],
+    ) -> (Vec<Vector3<f64>>, Vec<Block>) {
         let n = x.len();
         let records = Solver::new(springs, &vec![1.0; n], Settings::default()).records;
         let (mut force, mut rhs, mut blocks) = (
@@ -214,20 +218,16 @@ mod tests {
             vec![Vector3::zeros(); n],
             Vec::new(),
         );
-        // With h = 1 and no damping, each block is K_s.
-        let undamped: Vec<Record> = records
-            .iter()
-            .map(|r| Record { damping: 0.0, ..*r })
-            .collect();
-        assemble(
-            &undamped,
-            1.0,
-            x,
-            &vec![Vector3::zeros(); n],
-            &mut force,
-            &mut rhs,
-            &mut blocks,
-        );
+        assemble(&records, 1.0, x, v, &mut force, &mut rhs, &mut blocks);
+        (force, blocks)
+    }
+
+    /// The force Jacobian `∂f/∂x` of undamped springs at `x`, dense `3N × 3N` (row-major), in
+    /// the clamped form the solver uses (with `h = 1` and no damping each block is `K_s`).
+    fn stiffness_matrix(springs: &[Spring], x: &[Vector3<f64>]) -> Vec<f64> {
+        let n = x.len();
+        assert!(springs.iter().all(|s| s.damping == 0.0));
+        let (_, blocks) = assembled(springs, x, &vec![Vector3::zeros(); n]);
         let mut k = vec![0.0; 9 * n * n];
         for b in &blocks {
             let m = b.matrix();
@@ -245,21 +245,13 @@ mod tests {
         k
     }
 
-    /// The spring forces (stretch and damping) at `(x, v)`: for tests.
+    /// The spring forces (stretch and damping) at `(x, v)`.
     fn spring_forces(
         springs: &[Spring],
         x: &[Vector3<f64>],
         v: &[Vector3<f64>],
     ) -> Vec<Vector3<f64>> {
-        let n = x.len();
-        let records = Solver::new(springs, &vec![1.0; n], Settings::default()).records;
-        let (mut force, mut rhs, mut blocks) = (
-            vec![Vector3::zeros(); n],
-            vec![Vector3::zeros(); n],
-            Vec::new(),
-        );
-        assemble(&records, 1.0, x, v, &mut force, &mut rhs, &mut blocks);
-        force
+        assembled(springs, x, v).0
     }
 
     fn spring(i: usize, j: usize, rest: f64, k: f64, c: f64) -> Spring {

@@ -202,6 +202,7 @@ pub fn step(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cloth::integrator::run_held_pair;
     use crate::cloth::springs::SpringKind;
 
     /// The spring forces (stretch and damping) at `(x, v)` and the blocks [`assemble`] makes for
@@ -367,35 +368,24 @@ mod tests {
                 max_iterations: 10,
             },
         );
-        let w = [0.0, 1.0 / m];
         let (mut x, mut v) = (1.3, 0.0);
-        let mut state = State {
-            x: vec![Vector3::zeros(), Vector3::new(x, 0.0, 0.0)],
-            v: vec![Vector3::zeros(); 2],
-        };
-        let mut scratch = Scratch::new(2);
-        let external = [Vector3::zeros(); 2];
-        let targets = [(0, Vector3::zeros())];
         let mut energy = f64::INFINITY;
-        for _ in 0..100 {
-            let sub = Substep {
-                h,
-                gravity: Vector3::zeros(),
-                external: &external,
-                inv_mass: &w,
-                targets: &targets,
-                velocity_damping: 0.0,
-            };
-            step(&mut solver, &sub, &mut state, &mut scratch, &mut |_, _| {});
-            let dv = (h * (-k * (x - rest) - c * v) - h * h * k * v) / (m + h * c + h * h * k);
-            v += dv;
-            x += h * v;
-            assert!((state.x[1].x - x).abs() < 1e-12, "{} vs {x}", state.x[1].x);
-            assert!((state.v[1].x - v).abs() < 1e-10);
-            let e = 0.5 * m * v * v + 0.5 * k * (x - rest) * (x - rest);
-            assert!(e <= energy);
-            energy = e;
-        }
+        let state = run_held_pair(
+            Vector3::new(x, 0.0, 0.0),
+            1.0 / m,
+            (h, Vector3::zeros(), 100),
+            |sub, state, scratch| step(&mut solver, sub, state, scratch, &mut |_, _| {}),
+            |state| {
+                let dv = (h * (-k * (x - rest) - c * v) - h * h * k * v) / (m + h * c + h * h * k);
+                v += dv;
+                x += h * v;
+                assert!((state.x[1].x - x).abs() < 1e-12, "{} vs {x}", state.x[1].x);
+                assert!((state.v[1].x - v).abs() < 1e-10);
+                let e = 0.5 * m * v * v + 0.5 * k * (x - rest) * (x - rest);
+                assert!(e <= energy);
+                energy = e;
+            },
+        );
         assert_eq!(state.x[0], Vector3::zeros());
         assert!(solver.iterations() >= 100);
     }

@@ -85,3 +85,37 @@ pub fn finish(h: f64, state: &mut State, scratch: &mut Scratch, collide: &mut Co
         *x = *p;
     }
 }
+
+/// A test scene of two particles: 0 held at the origin, 1 (inverse mass `w1`) starting at rest at
+/// `x1`, no external forces. Runs `steps` substeps of length `h` under `gravity` with `step`,
+/// calling `after` with the state after each; returns the final state.
+#[cfg(test)]
+pub(crate) fn run_held_pair(
+    x1: Vector3<f64>,
+    w1: f64,
+    (h, gravity, steps): (f64, Vector3<f64>, usize),
+    mut step: impl FnMut(&Substep<'_>, &mut State, &mut Scratch),
+    mut after: impl FnMut(&State),
+) -> State {
+    let mut state = State {
+        x: vec![Vector3::zeros(), x1],
+        v: vec![Vector3::zeros(); 2],
+    };
+    let mut scratch = Scratch::new(2);
+    let external = [Vector3::zeros(); 2];
+    let targets = [(0, Vector3::zeros())];
+    let w = [0.0, w1];
+    for _ in 0..steps {
+        let sub = Substep {
+            h,
+            gravity,
+            external: &external,
+            inv_mass: &w,
+            targets: &targets,
+            velocity_damping: 0.0,
+        };
+        step(&sub, &mut state, &mut scratch);
+        after(&state);
+    }
+    state
+}

@@ -177,6 +177,7 @@ pub fn step(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cloth::integrator::run_held_pair;
     use crate::cloth::springs::SpringKind;
 
     fn spring(i: usize, j: usize, rest: f64, k: f64) -> Spring {
@@ -200,24 +201,13 @@ mod tests {
         let mut solver = Solver::new(&springs, &[1.0, m], h, 30).unwrap();
         let w = [0.0, 1.0 / m];
         solver.set_inverse_masses(&w).unwrap();
-        let mut state = State {
-            x: vec![Vector3::zeros(), Vector3::new(0.0, 0.0, -rest)],
-            v: vec![Vector3::zeros(); 2],
-        };
-        let mut scratch = Scratch::new(2);
-        let external = [Vector3::zeros(); 2];
-        let targets = [(0, Vector3::zeros())];
-        for _ in 0..2400 {
-            let sub = Substep {
-                h,
-                gravity: Vector3::new(0.0, 0.0, -g),
-                external: &external,
-                inv_mass: &w,
-                targets: &targets,
-                velocity_damping: 0.0,
-            };
-            step(&mut solver, &sub, &mut state, &mut scratch, &mut |_, _| {});
-        }
+        let state = run_held_pair(
+            Vector3::new(0.0, 0.0, -rest),
+            1.0 / m,
+            (h, Vector3::new(0.0, 0.0, -g), 2400),
+            |sub, state, scratch| step(&mut solver, sub, state, scratch, &mut |_, _| {}),
+            |_| {},
+        );
         let expected = -(rest + m * g / k);
         assert!(
             (state.x[1].z - expected).abs() < 1e-6,
@@ -238,29 +228,19 @@ mod tests {
         let w = [0.0, 1.0 / m];
         solver.set_inverse_masses(&w).unwrap();
         let (mut x, mut v) = (1.3, 0.0);
-        let mut state = State {
-            x: vec![Vector3::zeros(), Vector3::new(x, 0.0, 0.0)],
-            v: vec![Vector3::zeros(); 2],
-        };
-        let mut scratch = Scratch::new(2);
-        let external = [Vector3::zeros(); 2];
-        let targets = [(0, Vector3::zeros())];
-        for _ in 0..50 {
-            let sub = Substep {
-                h,
-                gravity: Vector3::zeros(),
-                external: &external,
-                inv_mass: &w,
-                targets: &targets,
-                velocity_damping: 0.0,
-            };
-            step(&mut solver, &sub, &mut state, &mut scratch, &mut |_, _| {});
-            // m (x' − x − h v) / h² = −k (x' − L)  ⇒  x' = (m (x + h v) / h² + k L) / (m / h² + k).
-            let xn = (m * (x + h * v) / (h * h) + k * rest) / (m / (h * h) + k);
-            v = (xn - x) / h;
-            x = xn;
-            assert!((state.x[1].x - x).abs() < 1e-12, "{} vs {x}", state.x[1].x);
-        }
+        run_held_pair(
+            Vector3::new(x, 0.0, 0.0),
+            1.0 / m,
+            (h, Vector3::zeros(), 50),
+            |sub, state, scratch| step(&mut solver, sub, state, scratch, &mut |_, _| {}),
+            |state| {
+                // m (x' − x − h v) / h² = −k (x' − L)  ⇒  x' = (m (x + h v) / h² + k L) / (m / h² + k).
+                let xn = (m * (x + h * v) / (h * h) + k * rest) / (m / (h * h) + k);
+                v = (xn - x) / h;
+                x = xn;
+                assert!((state.x[1].x - x).abs() < 1e-12, "{} vs {x}", state.x[1].x);
+            },
+        );
         // Implicit Euler loses energy: the oscillation has shrunk.
         assert!((x - rest).abs() < 0.2);
     }

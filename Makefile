@@ -53,7 +53,7 @@ test: build rust-test py-test lint
 
 # Open3D's wheel needs Debian's libusb-1.0-0 to import; without it the bench reports Open3D missing.
 $(BENCH_STAMP): $(DEPS_STAMP)
-	$(PY) -m pip install -q -c constraints.txt open3d small_gicp ikpy
+	$(PY) -m pip install -q -c constraints.txt open3d small_gicp ikpy mujoco warp-lang newton
 	dpkg -s libusb-1.0-0 >/dev/null 2>&1 || apt-get install -y -qq libusb-1.0-0 \
 		|| echo "libusb-1.0-0 not installed: Open3D will be reported missing"
 	touch $@

@@ -11,8 +11,9 @@ to ours.
 Ours is run twice: XPBD (the default integrator) and projective dynamics (``integrator="pd"``,
 10 local-global iterations per substep), both with air drag and self-collision on. Peers: a
 vectorised numpy mass-spring with symplectic Euler (the same springs and masses as ours), and
-PyBullet's btSoftBody cloth (mass-spring soft body, anchors at the two corners, a plane). MuJoCo
-and Warp/Newton are not installed here and are not run. Everything runs on one core
+PyBullet's btSoftBody cloth (mass-spring soft body, anchors at the two corners, a plane). MuJoCo's
+flexcomp cloth and Newton's (Warp, CPU) semi-implicit and VBD cloth follow in a table of their own
+(``sim_peers.py``, the optional ``[bench]`` extras; a missing one is reported). Everything runs on one core
 (``RAYON_NUM_THREADS=1``; one simulation at a time, so ours is single-threaded anyway).
 
 The substep search of each simulator starts at the count it needed at the previous (smaller)
@@ -245,7 +246,7 @@ def main() -> None:
         )
     print(
         "floors (issue 3): <= 0.01 s/s at 16^2, <= 0.09 at 32^2, <= 0.5 at 64^2; "
-        "MuJoCo and Warp/Newton: not installed, not run; pybullet at 64^2 not run (issue: 20.2 s/s)"
+        "MuJoCo and Warp/Newton: the table below; pybullet at 64^2 not run (issue: 20.2 s/s)"
     )
     print()
     print("growth of cost with N (factor from the previous size, N x4; substeps in brackets)")
@@ -259,3 +260,7 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+    print()
+    import sim_peers
+
+    sim_peers.main()

@@ -32,9 +32,10 @@ compilation and reading positions back are not timed. Both run on one core.
   Collision detection every substep and one frame's substeps captured as a Warp CPU graph, as in
   Newton's cloth examples.
 
-A missing package is reported, not an error. The 64^2 peers are timed over 0.1 s of simulated
-time and 32^2 over 1 s (as ``sim_bench.py`` does for its peers), 16^2 over the full 5 s. A run
-stops at the first frame that breaks the criterion (its cost is never reported). Ratios are
+A missing package is reported, not an error. MuJoCo runs the full 5 s at every size; Newton's
+solvers, far costlier, are timed over 1 s at 32^2 and 0.1 s at 64^2 (as ``sim_bench.py`` does for
+its peers; marked in the table). A run stops at the first frame that breaks the criterion (its
+cost is never reported). Ratios are
 against our XPBD at its own fewest substeps, searched again here with ``sim_bench.run_ours``.
 
 Usage: ``python benches/sim_peers.py [--sizes 16 32 64]``; ``sim_bench.py`` runs it after its
@@ -60,7 +61,12 @@ RADIUS, FRICTION = 0.002, 0.5
 
 
 def peer_duration(n: int) -> float:
+    """Simulated time of a costly peer's runs: the full 5 s at 16^2 only, as in ``sim_bench.py``."""
     return {16: bench.DURATION, 32: 1.0}.get(n, 0.1)
+
+
+def full_duration(n: int) -> float:
+    return bench.DURATION
 
 
 def _frames(
@@ -221,11 +227,11 @@ def run_vbd(n: int, substeps: int, duration: float) -> Result:
     return run_newton(n, substeps, duration, "vbd")
 
 
-PEERS: dict[str, tuple[str, Callable[[int, int, float], Result], list[int], int]] = {
-    # name: (import needed, run, substep candidates, largest size run)
-    "mujoco flexcomp": ("mujoco", run_mujoco, STEPS, 64),
-    "newton semi-implicit": ("newton", run_semi_implicit, EXPLICIT, 64),
-    "newton vbd (10 it)": ("newton", run_vbd, STEPS, 64),
+PEERS: dict[str, tuple[str, Callable[[int, int, float], Result], list[int], int, Callable[[int], float]]] = {
+    # name: (import needed, run, substep candidates, largest size run, simulated time at a size)
+    "mujoco flexcomp": ("mujoco", run_mujoco, STEPS, 64, full_duration),
+    "newton semi-implicit": ("newton", run_semi_implicit, EXPLICIT, 64, peer_duration),
+    "newton vbd (10 it)": ("newton", run_vbd, STEPS, 64, peer_duration),
 }
 
 
@@ -258,10 +264,10 @@ def main(sizes: list[int] | None = None) -> None:
         found = {
             "xpbd": bench.fewest_substeps(bench.run_ours, n, bench.from_previous(STEPS, last["xpbd"]), bench.DURATION)
         }
-        for name, (_, run, candidates, largest) in PEERS.items():
+        for name, (_, run, candidates, largest, duration) in PEERS.items():
             run_it = versions[name] is not None and n <= largest
             found[name] = (
-                bench.fewest_substeps(run, n, bench.from_previous(candidates, last[name]), peer_duration(n))
+                bench.fewest_substeps(run, n, bench.from_previous(candidates, last[name]), duration(n))
                 if run_it
                 else None
             )
@@ -274,10 +280,11 @@ def main(sizes: list[int] | None = None) -> None:
     print(f"{'':>6} | {'s/s  substeps strain':>28} | " + " | ".join(f"{head:>34}" for _ in names))
     for n, found in rows:
         ours = found["xpbd"]
-        note = f" ({peer_duration(n):g}s)" if peer_duration(n) < bench.DURATION else ""
         mine = f"{ours[1]:8.4f} {ours[0]:5d} {ours[2]:7.3f}" if ours else "not stable"
         cells = []
         for name in names:
+            seconds = PEERS[name][4](n)
+            note = f" ({seconds:g}s)" if seconds < bench.DURATION else ""
             r = found[name]
             if r is None:
                 cells.append(f"{'not stable / not run' + note:>34}")

@@ -258,6 +258,8 @@ def main(sizes: list[int] | None = None) -> None:
     versions = {name: installed(module) for name, (module, *_) in PEERS.items()}
     for name, version in versions.items():
         print(f"  {name}: {version or 'not installed, not run'}")
+    if not any(versions.values()):
+        return
     rows = []
     last: dict[str, bench.Found | None] = {"xpbd": None} | dict.fromkeys(PEERS)
     for n in sorted(sizes):

@@ -1,4 +1,10 @@
 //! XPBD distance constraints with compliance and damping, one Gauss–Seidel sweep per substep.
+//!
+//! The sweep visits the springs in the mesh's own order (row by row on a grid, so corrections
+//! travel from a held edge across the sheet within one sweep), lightly shuffled so that each
+//! spring shares no particle with the few before it: a spring that reads what the previous one
+//! has just written must wait for its square root and division, so the unshuffled sweep runs at
+//! the latency of one projection per spring, the shuffled one at the processor's throughput.
 
 use nalgebra::Vector3;
 
@@ -28,6 +34,8 @@ pub struct Constraints {
 impl Constraints {
     /// Prepares `springs` for step length `h`.
     pub fn new(springs: &[Spring], h: f64) -> Constraints {
+        let order = sweep_order(springs);
+        let springs: Vec<Spring> = order.iter().map(|&k| springs[k]).collect();
         Constraints {
             records: springs
                 .iter()
@@ -57,6 +65,42 @@ impl Constraints {
             };
         }
     }
+}
+
+/// How many springs before it a spring of the sweep should share no particle with.
+const SPREAD: usize = 4;
+
+/// How far ahead in the springs' order the sweep looks for one that meets [`SPREAD`].
+const LOOKAHEAD: usize = 64;
+
+/// The order in which a sweep visits `springs`: their own order, except that each next spring
+/// is the first of the next [`LOOKAHEAD`] not yet visited that shares no particle with the
+/// last [`SPREAD`] visited (the first not yet visited when none does). A spring is thus never
+/// moved ahead of one more than `LOOKAHEAD` places before it, and the sweep keeps its direction
+/// across the mesh.
+pub fn sweep_order(springs: &[Spring]) -> Vec<usize> {
+    let n = springs.iter().map(|s| s.i.max(s.j) + 1).max().unwrap_or(0);
+    let mut last_visit = vec![usize::MAX; n];
+    let mut visited = vec![false; springs.len()];
+    let mut order = Vec::with_capacity(springs.len());
+    let mut first = 0;
+    while order.len() < springs.len() {
+        while visited[first] {
+            first += 1;
+        }
+        let t = order.len();
+        let apart = |p: usize| last_visit[p] == usize::MAX || t - last_visit[p] > SPREAD;
+        let pick = (first..springs.len())
+            .filter(|&k| !visited[k])
+            .take(LOOKAHEAD)
+            .find(|&k| apart(springs[k].i) && apart(springs[k].j))
+            .unwrap_or(first);
+        visited[pick] = true;
+        last_visit[springs[pick].i] = t;
+        last_visit[springs[pick].j] = t;
+        order.push(pick);
+    }
+    order
 }
 
 /// Scratch buffers reused across substeps.
@@ -136,5 +180,55 @@ pub fn step(
     for i in 0..state.x.len() {
         state.v[i] = (p[i] - x_prev[i]) * inv_h;
         state.x[i] = p[i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cloth::mesh::{grid, Mesh, Plane};
+    use crate::cloth::springs::{grid_springs, Material};
+
+    #[test]
+    fn the_sweep_visits_every_spring_once_near_its_place_and_apart_from_its_predecessors() {
+        let (nx, ny) = (23, 17);
+        let (v, t) = grid(0.5, 0.4, nx, ny, [0.0; 3], Plane::Xy).unwrap();
+        let mesh = Mesh::new(&v, &t, 0.2).unwrap();
+        let material = Material {
+            stretch: 1000.0,
+            shear: 10.0,
+            bending: 1e-5,
+            damping_time: 1e-4,
+        };
+        let springs = grid_springs(&mesh, nx, ny, &material).unwrap();
+        let order = sweep_order(&springs);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..springs.len()).collect::<Vec<_>>());
+        // No spring is visited before one that comes more than LOOKAHEAD places earlier.
+        let mut lowest_unvisited = 0;
+        let mut done = vec![false; springs.len()];
+        for &k in &order {
+            assert!(k < lowest_unvisited + LOOKAHEAD, "spring {k} jumped ahead");
+            done[k] = true;
+            while lowest_unvisited < springs.len() && done[lowest_unvisited] {
+                lowest_unvisited += 1;
+            }
+        }
+        // Almost every spring shares no particle with the SPREAD springs before it.
+        let touching = (1..order.len())
+            .filter(|&t| {
+                let s = springs[order[t]];
+                order[t.saturating_sub(SPREAD)..t].iter().any(|&k| {
+                    let r = springs[k];
+                    [r.i, r.j].contains(&s.i) || [r.i, r.j].contains(&s.j)
+                })
+            })
+            .count();
+        assert!(
+            touching * 50 < order.len(),
+            "{touching} of {} springs touch a predecessor",
+            order.len()
+        );
     }
 }

@@ -16,6 +16,7 @@ pub mod self_collision;
 pub mod simulate;
 pub mod springs;
 pub mod symplectic;
+pub mod triangle_tree;
 pub mod xpbd;
 
 pub use aero::Air;

@@ -1,6 +1,6 @@
 //! Self-collision: particle–triangle repulsion that keeps folded layers a thickness apart.
 //!
-//! Once per output frame a spatial hash of the triangles' bounding boxes (grown by the thickness
+//! Once per output frame a box tree over the triangles' bounding boxes (grown by the thickness
 //! and the distance the cloth can travel in a frame) gives the candidate particle–triangle pairs;
 //! every substep then projects each close pair apart along the triangle's normal, on the side
 //! the particle was on at the start of the substep (so a layer that would cross within a
@@ -10,6 +10,8 @@
 
 use nalgebra::Vector3;
 
+use crate::cloth::triangle_tree::TriangleTree;
+
 /// Candidate pairs and the exclusion data of self-collision.
 pub struct SelfCollision {
     /// Minimum distance kept between a particle and a non-neighbouring triangle (m).
@@ -17,13 +19,17 @@ pub struct SelfCollision {
     /// How far (as a fraction of the mean edge) the boxes of the reusable pair list reach
     /// beyond the frame's own boxes; 0 searches afresh every frame.
     pub margin: f64,
+    /// How many frames ahead the boxes of the reusable pair list also reach along each
+    /// particle's velocity relative to the cloth's mean (0: no further than the margin).
+    pub ahead: f64,
     neighbours: Vec<Vec<u32>>,
     pairs: Vec<(u32, u32)>,
-    /// Every pair whose margin-grown boxes overlapped at the last full search, in pair order.
+    /// Every pair whose reach boxes overlapped at the last full search, in pair order.
     reach: Vec<(u32, u32)>,
-    /// The particles' margin-grown boxes at the last full search.
+    /// The particles' reach boxes at the last full search.
     reach_lo: Vec<Vector3<f64>>,
     reach_hi: Vec<Vector3<f64>>,
+    tree: Option<TriangleTree>,
     searches: usize,
     scratch: Scratch,
 }
@@ -33,28 +39,17 @@ pub struct SelfCollision {
 struct Scratch {
     lo: Vec<Vector3<f64>>,
     hi: Vec<Vector3<f64>>,
-    query_lo: Vec<Vector3<f64>>,
-    query_hi: Vec<Vector3<f64>>,
     tri_lo: Vec<Vector3<f64>>,
     tri_hi: Vec<Vector3<f64>>,
-    cells: Vec<u64>,
-    owner: Vec<u32>,
-    start: Vec<u32>,
-    fill: Vec<u32>,
-    bucket: Vec<u32>,
-    seen: Vec<u32>,
+    stack: Vec<u32>,
     near: Vec<u32>,
     found: Vec<u32>,
 }
 
-fn key(c: [i64; 3]) -> u64 {
-    (c[0].wrapping_mul(73_856_093) ^ c[1].wrapping_mul(19_349_663) ^ c[2].wrapping_mul(83_492_791))
-        as u64
-}
-
 #[inline]
 fn overlap(lo: &Vector3<f64>, hi: &Vector3<f64>, l: &Vector3<f64>, h: &Vector3<f64>) -> bool {
-    lo.x <= h.x && hi.x >= l.x && lo.y <= h.y && hi.y >= l.y && lo.z <= h.z && hi.z >= l.z
+    // Without short-circuits: which comparison fails is unpredictable, one branch is cheaper.
+    (lo.x <= h.x) & (hi.x >= l.x) & (lo.y <= h.y) & (hi.y >= l.y) & (lo.z <= h.z) & (hi.z >= l.z)
 }
 
 impl SelfCollision {
@@ -83,11 +78,13 @@ impl SelfCollision {
         SelfCollision {
             thickness,
             margin: DEFAULT_MARGIN,
+            ahead: DEFAULT_AHEAD,
             neighbours,
             pairs: Vec::new(),
             reach: Vec::new(),
             reach_lo: Vec::new(),
             reach_hi: Vec::new(),
+            tree: None,
             searches: 0,
             scratch: Scratch::default(),
         }
@@ -104,7 +101,7 @@ impl SelfCollision {
         &self.pairs
     }
 
-    /// How many full spatial-hash searches have run so far (the other frames reused a list).
+    /// How many full searches have run so far (the other frames reused a list).
     pub fn searches(&self) -> usize {
         self.searches
     }
@@ -115,12 +112,14 @@ impl SelfCollision {
     /// when the particle's box overlaps the triangle's and the particle is not a mesh
     /// neighbour of it.
     ///
-    /// The pairs come from a list kept between frames (a Verlet list): a full search with every
-    /// box grown by `margin` times the mean edge finds every pair that can be a candidate while
-    /// each particle's box stays inside its grown box, and each frame filters that list by the
-    /// exact box test. Only when some particle's box leaves its grown box is the list searched
-    /// afresh (a dense spatial hash of the triangles' boxes in cells twice the mean edge). The
-    /// result is the same pairs in the same order as a full search every frame.
+    /// The pairs come from a list kept between frames (a Verlet list): a full search with
+    /// every particle's box stretched along its relative velocity over [`SelfCollision::ahead`]
+    /// frames and grown by `margin` times the mean edge (its reach box) finds every pair that
+    /// can be a candidate while each particle's box stays inside its reach box, and each frame
+    /// filters that list by the exact box test. Only when some particle's box leaves its reach
+    /// box is the list searched afresh (a [`TriangleTree`] of the triangles' reach boxes,
+    /// queried with each particle's). The result is the same pairs in the same order as a
+    /// full search every frame.
     pub fn find_pairs(
         &mut self,
         x: &[Vector3<f64>],
@@ -131,7 +130,7 @@ impl SelfCollision {
     ) {
         let n = x.len();
         let s = &mut self.scratch;
-        relative_boxes(x, v, dt, 0.5 * self.thickness + slack, &mut s.lo, &mut s.hi);
+        let vc = relative_boxes(x, v, dt, 0.5 * self.thickness + slack, &mut s.lo, &mut s.hi);
         let inside = self.reach_lo.len() == n
             && (0..n).all(|i| {
                 let (lo, hi) = (&s.lo[i], &s.hi[i]);
@@ -154,32 +153,23 @@ impl SelfCollision {
             let grow = self.margin * mean_edge;
             self.reach_lo.clear();
             self.reach_hi.clear();
-            self.reach_lo
-                .extend(s.lo.iter().map(|l| l.add_scalar(-grow)));
-            self.reach_hi
-                .extend(s.hi.iter().map(|h| h.add_scalar(grow)));
-            // Two boxes grown by `grow` overlap exactly when the particle's, grown by twice
-            // that, overlaps the triangle's own: the triangles are hashed tight.
-            s.query_lo.clear();
-            s.query_hi.clear();
-            s.query_lo
-                .extend(s.lo.iter().map(|l| l.add_scalar(-2.0 * grow)));
-            s.query_hi
-                .extend(s.hi.iter().map(|h| h.add_scalar(2.0 * grow)));
-            // Cells near the size of the query boxes (fast-moving cloth sweeps long boxes),
-            // never below CELL mean edges.
-            let extent = s
-                .query_lo
-                .iter()
-                .zip(&s.query_hi)
-                .map(|(l, h)| (h - l).max())
-                .sum::<f64>()
-                / n.max(1) as f64;
-            let cell = (CELL * mean_edge)
-                .max(extent)
-                .max(2.0 * self.thickness)
-                .max(1e-6);
-            search(&self.neighbours, triangles, cell, s, &mut self.reach);
+            for ((l, h), w) in s.lo.iter().zip(&s.hi).zip(v) {
+                let d = (w - vc) * (dt * self.ahead);
+                self.reach_lo.push(l.inf(&(l + d)).add_scalar(-grow));
+                self.reach_hi.push(h.sup(&(h + d)).add_scalar(grow));
+            }
+            let tree = self
+                .tree
+                .get_or_insert_with(|| TriangleTree::new(x, triangles));
+            tree.refit(triangles, &self.reach_lo, &self.reach_hi);
+            search(
+                tree,
+                &self.neighbours,
+                triangles,
+                (&self.reach_lo, &self.reach_hi),
+                s,
+                &mut self.reach,
+            );
             self.searches += 1;
         }
         let s = &mut self.scratch;
@@ -253,15 +243,15 @@ impl SelfCollision {
 /// The default reuse margin of the pair list, as a fraction of the mean edge.
 pub const DEFAULT_MARGIN: f64 = 0.5;
 
-/// The side of the spatial hash's cells, in mean edges.
-const CELL: f64 = 2.0;
+/// The default look-ahead of the pair list's reach boxes, in frames.
+pub const DEFAULT_AHEAD: f64 = 2.0;
 
 /// Each particle's box for the coming `dt` in the frame of the cloth's mean position and mean
 /// velocity: its straight-line motion relative to the mean over `dt`, grown by half that motion
 /// (for acceleration) and `grow`. Overlaps are unchanged by a common translation, and whether
 /// two points come close over `dt` is unchanged by a common velocity, so these boxes are as
 /// conservative as boxes in the world frame, but a cloth falling or carried as a whole keeps
-/// them small and still.
+/// them small and still. Returns the mean velocity.
 #[inline(never)]
 fn relative_boxes(
     x: &[Vector3<f64>],
@@ -270,7 +260,7 @@ fn relative_boxes(
     grow: f64,
     lo: &mut Vec<Vector3<f64>>,
     hi: &mut Vec<Vector3<f64>>,
-) {
+) -> Vector3<f64> {
     let n = x.len().max(1) as f64;
     let xc = x.iter().fold(Vector3::zeros(), |a, p| a + p) / n;
     let vc = v.iter().fold(Vector3::zeros(), |a, p| a + p) / n;
@@ -284,110 +274,54 @@ fn relative_boxes(
         lo.push(start.inf(&end).add_scalar(-g));
         hi.push(start.sup(&end).add_scalar(g));
     }
+    vc
 }
 
-/// Every pair `(particle q, triangle f)` whose query box `s.query_lo..s.query_hi` overlaps the
-/// triangle's box (the union of its vertices' boxes `s.lo..s.hi`) with `q` not touching `f` nor
-/// any of its `neighbours`, by particle then triangle: a dense spatial hash of the triangles'
-/// boxes in cubes of side `cell_size`, filled by counting sort (Teschner et al. 2003).
+/// Every pair `(particle q, triangle f)` whose box `lo[q]..hi[q]` overlaps the triangle's (the
+/// union of its vertices' boxes, to which `tree` is refitted) with `q` not touching `f` nor any
+/// of its `neighbours`, by particle then triangle.
 #[inline(never)]
 fn search(
+    tree: &TriangleTree,
     neighbours: &[Vec<u32>],
     triangles: &[[usize; 3]],
-    cell_size: f64,
+    (lo, hi): (&[Vector3<f64>], &[Vector3<f64>]),
     s: &mut Scratch,
     out: &mut Vec<(u32, u32)>,
 ) {
     let Scratch {
-        lo,
-        hi,
-        query_lo,
-        query_hi,
         tri_lo,
         tri_hi,
-        cells,
-        owner,
-        start,
-        fill,
-        bucket,
-        seen,
+        stack,
         near,
         found,
+        ..
     } = s;
     let n = lo.len();
-    let inv = 1.0 / cell_size;
-    let cell_of = |p: &Vector3<f64>| [cell(p.x * inv), cell(p.y * inv), cell(p.z * inv)];
     tri_lo.clear();
     tri_hi.clear();
-    cells.clear();
-    owner.clear();
-    for (f, t) in triangles.iter().enumerate() {
-        let l = lo[t[0]].inf(&lo[t[1]]).inf(&lo[t[2]]);
-        let h = hi[t[0]].sup(&hi[t[1]]).sup(&hi[t[2]]);
-        let (a, b) = (cell_of(&l), cell_of(&h));
-        for cx in a[0]..=b[0] {
-            for cy in a[1]..=b[1] {
-                for cz in a[2]..=b[2] {
-                    cells.push(key([cx, cy, cz]));
-                    owner.push(f as u32);
-                }
-            }
-        }
-        tri_lo.push(l);
-        tri_hi.push(h);
-    }
-    // Bucket b holds the triangles of every cell hashing to b, in triangle order.
-    let size = (2 * cells.len()).next_power_of_two().max(16);
-    let mask = (size - 1) as u64;
-    start.clear();
-    start.resize(size + 1, 0);
-    for &c in cells.iter() {
-        start[(c & mask) as usize + 1] += 1;
-    }
-    for b in 0..size {
-        start[b + 1] += start[b];
-    }
-    fill.clear();
-    fill.extend_from_slice(start);
-    bucket.clear();
-    bucket.resize(cells.len(), 0);
-    for (&c, &f) in cells.iter().zip(owner.iter()) {
-        let b = (c & mask) as usize;
-        bucket[fill[b] as usize] = f;
-        fill[b] += 1;
+    for t in triangles {
+        tri_lo.push(lo[t[0]].inf(&lo[t[1]]).inf(&lo[t[2]]));
+        tri_hi.push(hi[t[0]].sup(&hi[t[1]]).sup(&hi[t[2]]));
     }
     out.clear();
-    seen.clear();
-    seen.resize(triangles.len(), u32::MAX);
     near.clear();
     near.resize(n, u32::MAX);
     for q in 0..n {
-        let (ql, qh) = (&query_lo[q], &query_hi[q]);
-        let (a, b) = (cell_of(ql), cell_of(qh));
+        let (ql, qh) = (&lo[q], &hi[q]);
         found.clear();
         near[q] = q as u32;
         for &k in &neighbours[q] {
             near[k as usize] = q as u32;
         }
-        for cx in a[0]..=b[0] {
-            for cy in a[1]..=b[1] {
-                for cz in a[2]..=b[2] {
-                    let k = (key([cx, cy, cz]) & mask) as usize;
-                    for &f in &bucket[start[k] as usize..start[k + 1] as usize] {
-                        let fi = f as usize;
-                        if seen[fi] == q as u32 {
-                            continue;
-                        }
-                        seen[fi] = q as u32;
-                        if overlap(ql, qh, &tri_lo[fi], &tri_hi[fi])
-                            && triangles[fi].iter().all(|&v| near[v] != q as u32)
-                        {
-                            found.push(f);
-                        }
-                    }
-                }
+        tree.query(ql, qh, stack, |f| {
+            let fi = f as usize;
+            if overlap(ql, qh, &tri_lo[fi], &tri_hi[fi])
+                && triangles[fi].iter().all(|&v| near[v] != q as u32)
+            {
+                found.push(f);
             }
-        }
+        });
         found.sort_unstable();
         out.extend(found.iter().map(|&f| (q as u32, f)));
     }
@@ -412,39 +346,8 @@ pub fn barycentric(
     Some([1.0 - v - w, v, w])
 }
 
-/// `floor(v)` as an integer without a libm call (the baseline x86-64 target has no rounding
-/// instruction); exact for every finite `v` of magnitude below 2⁶³.
-#[inline]
-fn cell(v: f64) -> i64 {
-    let i = v as i64;
-    if (i as f64) > v {
-        i - 1
-    } else {
-        i
-    }
-}
-
 #[cfg(test)]
 mod tests {
-    #[test]
-    fn cell_is_floor() {
-        for v in [
-            -2.5,
-            -2.0,
-            -1e-300,
-            -0.0,
-            0.0,
-            0.3,
-            1.0,
-            7.999,
-            -7.999,
-            1e12 + 0.5,
-            -1e12 - 0.5,
-        ] {
-            assert_eq!(cell(v), v.floor() as i64, "{v}");
-        }
-    }
-
     use super::*;
 
     #[test]
@@ -576,6 +479,7 @@ mod tests {
                 .collect();
             let mut sc = SelfCollision::new(x.len(), &edges, thickness);
             sc.margin = [0.0, 0.25, 0.5, 1.0][trial % 4];
+            sc.ahead = [0.0, 1.0, 2.5][trial % 3];
             for _ in 0..25 {
                 sc.find_pairs(&x, &v, &mesh.triangles, dt, slack);
                 let expected = brute_force(&x, &v, &mesh.triangles, &edges, thickness, dt, slack);

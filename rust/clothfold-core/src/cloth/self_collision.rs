@@ -207,15 +207,20 @@ impl SelfCollision {
                 continue;
             }
             let n = cross / len;
+            let prev_n = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
+            let prev_side = (x_prev[q] - x_prev[a]).dot(&prev_n);
+            let sign = if prev_side >= 0.0 { 1.0 } else { -1.0 };
+            // The distance from the triangle's plane, as `s` below up to rounding: most pairs
+            // are clearly farther than a thickness on their side and need no projection.
+            if (p[q] - p[a]).dot(&n) * sign >= self.thickness * (1.0 + CLEARLY) {
+                continue;
+            }
             let Some(bary) = barycentric(&p[q], &p[a], &p[b], &p[c]) else {
                 continue;
             };
             if bary.iter().any(|&w| !(-0.05..=1.05).contains(&w)) {
                 continue;
             }
-            let prev_n = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
-            let prev_side = (x_prev[q] - x_prev[a]).dot(&prev_n);
-            let sign = if prev_side >= 0.0 { 1.0 } else { -1.0 };
             let s = (p[q] - (p[a] * bary[0] + p[b] * bary[1] + p[c] * bary[2])).dot(&n) * sign;
             if s >= self.thickness {
                 continue;
@@ -242,6 +247,10 @@ impl SelfCollision {
 
 /// The default reuse margin of the pair list, as a fraction of the mean edge.
 pub const DEFAULT_MARGIN: f64 = 0.5;
+
+/// The relative margin by which a pair must clear the thickness to be skipped before its
+/// barycentric coordinates are computed (far above the rounding of either distance).
+const CLEARLY: f64 = 1e-6;
 
 /// The default look-ahead of the pair list's reach boxes, in frames.
 pub const DEFAULT_AHEAD: f64 = 2.0;

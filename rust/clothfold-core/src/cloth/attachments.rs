@@ -7,6 +7,8 @@ use std::collections::BinaryHeap;
 
 use nalgebra::Vector3;
 
+use crate::cloth::simd::avx2_dispatch;
+
 /// A one-sided distance limit `|x_particle − x_anchor| ≤ limit`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tether {
@@ -163,10 +165,14 @@ pub fn tethers(
     out
 }
 
-/// Projects particles that are beyond their tether back onto the sphere around the anchor
-/// (anchors are held, so only the free particle moves).
-#[inline(never)]
-pub fn project_tethers(tethers: &[Tether], p: &mut [Vector3<f64>]) {
+avx2_dispatch! {
+    /// Projects particles that are beyond their tether back onto the sphere around the anchor
+    /// (anchors are held, so only the free particle moves).
+    pub fn project_tethers(tethers: &[Tether], p: &mut [Vector3<f64>]) => project_tethers_kernel
+}
+
+#[inline(always)]
+fn project_tethers_kernel(tethers: &[Tether], p: &mut [Vector3<f64>]) {
     for t in tethers {
         let e = p[t.particle] - p[t.anchor];
         let l2 = e.norm_squared();

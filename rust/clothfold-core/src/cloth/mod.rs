@@ -13,6 +13,7 @@ pub mod mesh;
 pub mod obstacles;
 pub mod pd;
 pub mod self_collision;
+mod simd;
 pub mod simulate;
 pub mod springs;
 pub mod symplectic;

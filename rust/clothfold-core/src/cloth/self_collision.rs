@@ -10,6 +10,7 @@
 
 use nalgebra::Vector3;
 
+use crate::cloth::simd::avx2_dispatch;
 use crate::cloth::triangle_tree::TriangleTree;
 
 /// Candidate pairs and the exclusion data of self-collision.
@@ -196,53 +197,77 @@ impl SelfCollision {
         p: &mut [Vector3<f64>],
         x_prev: &[Vector3<f64>],
     ) -> usize {
-        let mut contacts = 0;
-        for &(q, f) in &self.pairs {
-            let q = q as usize;
-            let t = triangles[f as usize];
-            let (a, b, c) = (t[0], t[1], t[2]);
-            let cross = (p[b] - p[a]).cross(&(p[c] - p[a]));
-            let len = cross.norm();
-            if len == 0.0 {
-                continue;
-            }
-            let n = cross / len;
-            let prev_n = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
-            let prev_side = (x_prev[q] - x_prev[a]).dot(&prev_n);
-            let sign = if prev_side >= 0.0 { 1.0 } else { -1.0 };
-            // The distance from the triangle's plane, as `s` below up to rounding: most pairs
-            // are clearly farther than a thickness on their side and need no projection.
-            if (p[q] - p[a]).dot(&n) * sign >= self.thickness * (1.0 + CLEARLY) {
-                continue;
-            }
-            let Some(bary) = barycentric(&p[q], &p[a], &p[b], &p[c]) else {
-                continue;
-            };
-            if bary.iter().any(|&w| !(-0.05..=1.05).contains(&w)) {
-                continue;
-            }
-            let s = (p[q] - (p[a] * bary[0] + p[b] * bary[1] + p[c] * bary[2])).dot(&n) * sign;
-            if s >= self.thickness {
-                continue;
-            }
-            let ws = [inv_mass[a], inv_mass[b], inv_mass[c]];
-            let denom = inv_mass[q]
-                + ws[0] * bary[0] * bary[0]
-                + ws[1] * bary[1] * bary[1]
-                + ws[2] * bary[2] * bary[2];
-            if denom == 0.0 {
-                continue;
-            }
-            contacts += 1;
-            let lambda = (self.thickness - s) / denom;
-            let dir = n * sign;
-            p[q] += dir * (lambda * inv_mass[q]);
-            for k in 0..3 {
-                p[t[k]] -= dir * (lambda * ws[k] * bary[k]);
-            }
-        }
-        contacts
+        project_pairs(self.thickness, &self.pairs, triangles, inv_mass, p, x_prev)
     }
+}
+
+avx2_dispatch! {
+    /// Projects `pairs` at least `thickness` apart; returns how many were in contact.
+    fn project_pairs(
+        thickness: f64,
+        pairs: &[(u32, u32)],
+        triangles: &[[usize; 3]],
+        inv_mass: &[f64],
+        p: &mut [Vector3<f64>],
+        x_prev: &[Vector3<f64>],
+    ) -> usize => project_pairs_kernel
+}
+
+#[inline(always)]
+fn project_pairs_kernel(
+    thickness: f64,
+    pairs: &[(u32, u32)],
+    triangles: &[[usize; 3]],
+    inv_mass: &[f64],
+    p: &mut [Vector3<f64>],
+    x_prev: &[Vector3<f64>],
+) -> usize {
+    let mut contacts = 0;
+    for &(q, f) in pairs {
+        let q = q as usize;
+        let t = triangles[f as usize];
+        let (a, b, c) = (t[0], t[1], t[2]);
+        let cross = (p[b] - p[a]).cross(&(p[c] - p[a]));
+        let len = cross.norm();
+        if len == 0.0 {
+            continue;
+        }
+        let n = cross / len;
+        let prev_n = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
+        let prev_side = (x_prev[q] - x_prev[a]).dot(&prev_n);
+        let sign = if prev_side >= 0.0 { 1.0 } else { -1.0 };
+        // The distance from the triangle's plane, as `s` below up to rounding: most pairs
+        // are clearly farther than a thickness on their side and need no projection.
+        if (p[q] - p[a]).dot(&n) * sign >= thickness * (1.0 + CLEARLY) {
+            continue;
+        }
+        let Some(bary) = barycentric(&p[q], &p[a], &p[b], &p[c]) else {
+            continue;
+        };
+        if bary.iter().any(|&w| !(-0.05..=1.05).contains(&w)) {
+            continue;
+        }
+        let s = (p[q] - (p[a] * bary[0] + p[b] * bary[1] + p[c] * bary[2])).dot(&n) * sign;
+        if s >= thickness {
+            continue;
+        }
+        let ws = [inv_mass[a], inv_mass[b], inv_mass[c]];
+        let denom = inv_mass[q]
+            + ws[0] * bary[0] * bary[0]
+            + ws[1] * bary[1] * bary[1]
+            + ws[2] * bary[2] * bary[2];
+        if denom == 0.0 {
+            continue;
+        }
+        contacts += 1;
+        let lambda = (thickness - s) / denom;
+        let dir = n * sign;
+        p[q] += dir * (lambda * inv_mass[q]);
+        for k in 0..3 {
+            p[t[k]] -= dir * (lambda * ws[k] * bary[k]);
+        }
+    }
+    contacts
 }
 
 /// The default reuse margin of the pair list, as a fraction of the mean edge.
@@ -286,11 +311,22 @@ fn relative_boxes(
     vc
 }
 
-/// Every pair `(particle q, triangle f)` whose box `lo[q]..hi[q]` overlaps the triangle's (the
-/// union of its vertices' boxes, to which `tree` is refitted) with `q` not touching `f` nor any
-/// of its `neighbours`, by particle then triangle.
-#[inline(never)]
-fn search(
+avx2_dispatch! {
+    /// Every pair `(particle q, triangle f)` whose box `lo[q]..hi[q]` overlaps the triangle's (the
+    /// union of its vertices' boxes, to which `tree` is refitted) with `q` not touching `f` nor any
+    /// of its `neighbours`, by particle then triangle.
+    fn search(
+        tree: &TriangleTree,
+        neighbours: &[Vec<u32>],
+        triangles: &[[usize; 3]],
+        boxes: (&[Vector3<f64>], &[Vector3<f64>]),
+        s: &mut Scratch,
+        out: &mut Vec<(u32, u32)>,
+    ) => search_kernel
+}
+
+#[inline(always)]
+fn search_kernel(
     tree: &TriangleTree,
     neighbours: &[Vec<u32>],
     triangles: &[[usize; 3]],
@@ -337,6 +373,7 @@ fn search(
 }
 
 /// Barycentric coordinates of the projection of `q` onto the plane of triangle `(a, b, c)`.
+#[inline]
 pub fn barycentric(
     q: &Vector3<f64>,
     a: &Vector3<f64>,

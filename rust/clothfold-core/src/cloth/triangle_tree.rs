@@ -122,7 +122,7 @@ impl TriangleTree {
     /// Calls `visit(f)` for every triangle `f` of a leaf whose box overlaps `lo..hi` (each
     /// triangle at most once, in no particular order); the caller tests the triangle's own box.
     /// `stack` is scratch space.
-    #[inline]
+    #[inline(always)]
     pub fn query(
         &self,
         lo: &Vector3<f64>,

@@ -10,6 +10,7 @@ use nalgebra::Vector3;
 
 use crate::cloth::attachments::{project_tethers, Tether};
 use crate::cloth::integrator::{Collide, State, Substep};
+use crate::cloth::simd::avx2_dispatch;
 use crate::cloth::springs::Spring;
 
 /// One spring as an XPBD constraint, packed so that a sweep reads one record per spring.
@@ -103,6 +104,31 @@ pub fn sweep_order(springs: &[Spring]) -> Vec<usize> {
     order
 }
 
+avx2_dispatch! {
+    /// One Gauss–Seidel sweep over the constraints.
+    fn sweep(records: &[Record], w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) => sweep_kernel
+}
+
+#[inline(always)]
+fn sweep_kernel(records: &[Record], w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) {
+    for r in records {
+        if r.inv_denominator == 0.0 {
+            continue;
+        }
+        let (i, j) = (r.i as usize, r.j as usize);
+        let d = p[j] - p[i];
+        let l = d.norm();
+        if l == 0.0 {
+            continue;
+        }
+        let n = d * (1.0 / l);
+        let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
+        let dl = -(l - r.rest + r.damping * relative) * r.inv_denominator;
+        p[i] -= n * (w[i] * dl);
+        p[j] += n * (w[j] * dl);
+    }
+}
+
 /// Scratch buffers reused across substeps.
 pub struct Scratch {
     /// Predicted positions.
@@ -157,23 +183,7 @@ pub fn step(
         scratch.p[i] = target;
     }
     let (p, x_prev) = (&mut scratch.p, &scratch.x_prev);
-    let w = sub.inv_mass;
-    for r in &constraints.records {
-        if r.inv_denominator == 0.0 {
-            continue;
-        }
-        let (i, j) = (r.i as usize, r.j as usize);
-        let d = p[j] - p[i];
-        let l = d.norm();
-        if l == 0.0 {
-            continue;
-        }
-        let n = d * (1.0 / l);
-        let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
-        let dl = -(l - r.rest + r.damping * relative) * r.inv_denominator;
-        p[i] -= n * (w[i] * dl);
-        p[j] += n * (w[j] * dl);
-    }
+    sweep(&constraints.records, sub.inv_mass, p, x_prev);
     project_tethers(tethers, p);
     collide(p, x_prev);
     let inv_h = 1.0 / h;
@@ -188,6 +198,47 @@ mod tests {
     use super::*;
     use crate::cloth::mesh::{grid, Mesh, Plane};
     use crate::cloth::springs::{grid_springs, Material};
+
+    #[test]
+    fn the_dispatched_sweep_gives_the_baseline_sweeps_bits() {
+        let (nx, ny) = (9, 7);
+        let (v, t) = grid(0.3, 0.2, nx, ny, [0.0; 3], Plane::Xz).unwrap();
+        let mesh = Mesh::new(&v, &t, 0.2).unwrap();
+        let material = Material {
+            stretch: 1000.0,
+            shear: 10.0,
+            bending: 1e-5,
+            damping_time: 1e-4,
+        };
+        let springs = grid_springs(&mesh, nx, ny, &material).unwrap();
+        let mut c = Constraints::new(&springs, 1e-3);
+        let mut w: Vec<f64> = mesh.mass.iter().map(|m| 1.0 / m).collect();
+        w[0] = 0.0;
+        c.set_inverse_masses(&w);
+        let mut seed: u64 = 0x1234_5678_9abc_def1;
+        let mut jitter = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let x_prev = mesh.rest.clone();
+        let start: Vec<Vector3<f64>> = x_prev
+            .iter()
+            .map(|p| p + Vector3::new(jitter(), jitter(), jitter()) * 0.02)
+            .collect();
+        let (mut a, mut b) = (start.clone(), start);
+        for _ in 0..5 {
+            sweep(&c.records, &w, &mut a, &x_prev);
+            sweep_kernel(&c.records, &w, &mut b, &x_prev);
+        }
+        let bits = |x: &[Vector3<f64>]| -> Vec<u64> {
+            x.iter()
+                .flat_map(|p| p.iter().map(|c| c.to_bits()))
+                .collect()
+        };
+        assert_eq!(bits(&a), bits(&b));
+    }
 
     #[test]
     fn the_sweep_visits_every_spring_once_near_its_place_and_apart_from_its_predecessors() {

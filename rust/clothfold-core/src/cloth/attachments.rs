@@ -168,18 +168,18 @@ pub fn tethers(
 avx2_dispatch! {
     /// Projects particles that are beyond their tether back onto the sphere around the anchor
     /// (anchors are held, so only the free particle moves).
-    pub fn project_tethers(tethers: &[Tether], p: &mut [Vector3<f64>]) => project_tethers_kernel
-}
-
-#[inline(always)]
-fn project_tethers_kernel(tethers: &[Tether], p: &mut [Vector3<f64>]) {
-    for t in tethers {
-        let e = p[t.particle] - p[t.anchor];
-        let l2 = e.norm_squared();
-        if l2 > t.limit * t.limit {
-            let l = l2.sqrt();
-            if l > t.limit {
-                p[t.particle] = p[t.anchor] + e * (t.limit / l);
+    pub fn project_tethers(
+        tethers: &[Tether],
+        p: &mut [Vector3<f64>],
+    ) as project_tethers_kernel {
+        for t in tethers {
+            let e = p[t.particle] - p[t.anchor];
+            let l2 = e.norm_squared();
+            if l2 > t.limit * t.limit {
+                let l = l2.sqrt();
+                if l > t.limit {
+                    p[t.particle] = p[t.anchor] + e * (t.limit / l);
+                }
             }
         }
     }

@@ -210,64 +210,54 @@ avx2_dispatch! {
         inv_mass: &[f64],
         p: &mut [Vector3<f64>],
         x_prev: &[Vector3<f64>],
-    ) -> usize => project_pairs_kernel
-}
-
-#[inline(always)]
-fn project_pairs_kernel(
-    thickness: f64,
-    pairs: &[(u32, u32)],
-    triangles: &[[usize; 3]],
-    inv_mass: &[f64],
-    p: &mut [Vector3<f64>],
-    x_prev: &[Vector3<f64>],
-) -> usize {
-    let mut contacts = 0;
-    for &(q, f) in pairs {
-        let q = q as usize;
-        let t = triangles[f as usize];
-        let (a, b, c) = (t[0], t[1], t[2]);
-        let cross = (p[b] - p[a]).cross(&(p[c] - p[a]));
-        let len = cross.norm();
-        if len == 0.0 {
-            continue;
+    ) -> usize as project_pairs_kernel {
+        let mut contacts = 0;
+        for &(q, f) in pairs {
+            let q = q as usize;
+            let t = triangles[f as usize];
+            let (a, b, c) = (t[0], t[1], t[2]);
+            let cross = (p[b] - p[a]).cross(&(p[c] - p[a]));
+            let len = cross.norm();
+            if len == 0.0 {
+                continue;
+            }
+            let n = cross / len;
+            let prev_n = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
+            let prev_side = (x_prev[q] - x_prev[a]).dot(&prev_n);
+            let sign = if prev_side >= 0.0 { 1.0 } else { -1.0 };
+            // The distance from the triangle's plane, as `s` below up to rounding: most pairs
+            // are clearly farther than a thickness on their side and need no projection.
+            if (p[q] - p[a]).dot(&n) * sign >= thickness * (1.0 + CLEARLY) {
+                continue;
+            }
+            let Some(bary) = barycentric(&p[q], &p[a], &p[b], &p[c]) else {
+                continue;
+            };
+            if bary.iter().any(|&w| !(-0.05..=1.05).contains(&w)) {
+                continue;
+            }
+            let s = (p[q] - (p[a] * bary[0] + p[b] * bary[1] + p[c] * bary[2])).dot(&n) * sign;
+            if s >= thickness {
+                continue;
+            }
+            let ws = [inv_mass[a], inv_mass[b], inv_mass[c]];
+            let denom = inv_mass[q]
+                + ws[0] * bary[0] * bary[0]
+                + ws[1] * bary[1] * bary[1]
+                + ws[2] * bary[2] * bary[2];
+            if denom == 0.0 {
+                continue;
+            }
+            contacts += 1;
+            let lambda = (thickness - s) / denom;
+            let dir = n * sign;
+            p[q] += dir * (lambda * inv_mass[q]);
+            for k in 0..3 {
+                p[t[k]] -= dir * (lambda * ws[k] * bary[k]);
+            }
         }
-        let n = cross / len;
-        let prev_n = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
-        let prev_side = (x_prev[q] - x_prev[a]).dot(&prev_n);
-        let sign = if prev_side >= 0.0 { 1.0 } else { -1.0 };
-        // The distance from the triangle's plane, as `s` below up to rounding: most pairs
-        // are clearly farther than a thickness on their side and need no projection.
-        if (p[q] - p[a]).dot(&n) * sign >= thickness * (1.0 + CLEARLY) {
-            continue;
-        }
-        let Some(bary) = barycentric(&p[q], &p[a], &p[b], &p[c]) else {
-            continue;
-        };
-        if bary.iter().any(|&w| !(-0.05..=1.05).contains(&w)) {
-            continue;
-        }
-        let s = (p[q] - (p[a] * bary[0] + p[b] * bary[1] + p[c] * bary[2])).dot(&n) * sign;
-        if s >= thickness {
-            continue;
-        }
-        let ws = [inv_mass[a], inv_mass[b], inv_mass[c]];
-        let denom = inv_mass[q]
-            + ws[0] * bary[0] * bary[0]
-            + ws[1] * bary[1] * bary[1]
-            + ws[2] * bary[2] * bary[2];
-        if denom == 0.0 {
-            continue;
-        }
-        contacts += 1;
-        let lambda = (thickness - s) / denom;
-        let dir = n * sign;
-        p[q] += dir * (lambda * inv_mass[q]);
-        for k in 0..3 {
-            p[t[k]] -= dir * (lambda * ws[k] * bary[k]);
-        }
+        contacts
     }
-    contacts
 }
 
 /// The default reuse margin of the pair list, as a fraction of the mean edge.
@@ -312,9 +302,9 @@ fn relative_boxes(
 }
 
 avx2_dispatch! {
-    /// Every pair `(particle q, triangle f)` whose box `lo[q]..hi[q]` overlaps the triangle's (the
-    /// union of its vertices' boxes, to which `tree` is refitted) with `q` not touching `f` nor any
-    /// of its `neighbours`, by particle then triangle.
+    /// Every pair `(particle q, triangle f)` whose box `lo[q]..hi[q]` (`boxes`) overlaps the
+    /// triangle's (the union of its vertices' boxes, to which `tree` is refitted) with `q` not
+    /// touching `f` nor any of its `neighbours`, by particle then triangle.
     fn search(
         tree: &TriangleTree,
         neighbours: &[Vec<u32>],
@@ -322,53 +312,44 @@ avx2_dispatch! {
         boxes: (&[Vector3<f64>], &[Vector3<f64>]),
         s: &mut Scratch,
         out: &mut Vec<(u32, u32)>,
-    ) => search_kernel
-}
-
-#[inline(always)]
-fn search_kernel(
-    tree: &TriangleTree,
-    neighbours: &[Vec<u32>],
-    triangles: &[[usize; 3]],
-    (lo, hi): (&[Vector3<f64>], &[Vector3<f64>]),
-    s: &mut Scratch,
-    out: &mut Vec<(u32, u32)>,
-) {
-    let Scratch {
-        tri_lo,
-        tri_hi,
-        stack,
-        near,
-        found,
-        ..
-    } = s;
-    let n = lo.len();
-    tri_lo.clear();
-    tri_hi.clear();
-    for t in triangles {
-        tri_lo.push(lo[t[0]].inf(&lo[t[1]]).inf(&lo[t[2]]));
-        tri_hi.push(hi[t[0]].sup(&hi[t[1]]).sup(&hi[t[2]]));
-    }
-    out.clear();
-    near.clear();
-    near.resize(n, u32::MAX);
-    for q in 0..n {
-        let (ql, qh) = (&lo[q], &hi[q]);
-        found.clear();
-        near[q] = q as u32;
-        for &k in &neighbours[q] {
-            near[k as usize] = q as u32;
+    ) as search_kernel {
+        let (lo, hi) = boxes;
+        let Scratch {
+            tri_lo,
+            tri_hi,
+            stack,
+            near,
+            found,
+            ..
+        } = s;
+        let n = lo.len();
+        tri_lo.clear();
+        tri_hi.clear();
+        for t in triangles {
+            tri_lo.push(lo[t[0]].inf(&lo[t[1]]).inf(&lo[t[2]]));
+            tri_hi.push(hi[t[0]].sup(&hi[t[1]]).sup(&hi[t[2]]));
         }
-        tree.query(ql, qh, stack, |f| {
-            let fi = f as usize;
-            if overlap(ql, qh, &tri_lo[fi], &tri_hi[fi])
-                && triangles[fi].iter().all(|&v| near[v] != q as u32)
-            {
-                found.push(f);
+        out.clear();
+        near.clear();
+        near.resize(n, u32::MAX);
+        for q in 0..n {
+            let (ql, qh) = (&lo[q], &hi[q]);
+            found.clear();
+            near[q] = q as u32;
+            for &k in &neighbours[q] {
+                near[k as usize] = q as u32;
             }
-        });
-        found.sort_unstable();
-        out.extend(found.iter().map(|&f| (q as u32, f)));
+            tree.query(ql, qh, stack, |f| {
+                let fi = f as usize;
+                if overlap(ql, qh, &tri_lo[fi], &tri_hi[fi])
+                    && triangles[fi].iter().all(|&v| near[v] != q as u32)
+                {
+                    found.push(f);
+                }
+            });
+            found.sort_unstable();
+            out.extend(found.iter().map(|&f| (q as u32, f)));
+        }
     }
 }
 

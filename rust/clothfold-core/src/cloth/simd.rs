@@ -5,10 +5,18 @@
 //! three-operand instructions, which save the register copies of SSE2): both give
 //! bit-identical results, on any processor.
 
-/// Defines `fn $name(args) -> ret` that runs the `#[inline(always)]` function `$kernel` on
-/// the same arguments, compiled for AVX2 when the processor has it.
+/// `avx2_dispatch! { fn name(args) -> ret as kernel { body } }` defines `kernel`, the body as
+/// an `#[inline(always)]` function, and `name`, which runs it compiled for AVX2 when the
+/// processor has it and as `kernel` otherwise.
 macro_rules! avx2_dispatch {
-    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? => $kernel:ident) => {
+    (
+        $(#[$meta:meta])*
+        $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? as $kernel:ident
+        $body:block
+    ) => {
+        #[inline(always)]
+        fn $kernel($($arg: $ty),*) $(-> $ret)? $body
+
         $(#[$meta])*
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]

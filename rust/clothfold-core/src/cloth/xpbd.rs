@@ -106,26 +106,28 @@ pub fn sweep_order(springs: &[Spring]) -> Vec<usize> {
 
 avx2_dispatch! {
     /// One Gauss–Seidel sweep over the constraints.
-    fn sweep(records: &[Record], w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) => sweep_kernel
-}
-
-#[inline(always)]
-fn sweep_kernel(records: &[Record], w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) {
-    for r in records {
-        if r.inv_denominator == 0.0 {
-            continue;
+    fn sweep(
+        records: &[Record],
+        w: &[f64],
+        p: &mut [Vector3<f64>],
+        x_prev: &[Vector3<f64>],
+    ) as sweep_kernel {
+        for r in records {
+            if r.inv_denominator == 0.0 {
+                continue;
+            }
+            let (i, j) = (r.i as usize, r.j as usize);
+            let d = p[j] - p[i];
+            let l = d.norm();
+            if l == 0.0 {
+                continue;
+            }
+            let n = d * (1.0 / l);
+            let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
+            let dl = -(l - r.rest + r.damping * relative) * r.inv_denominator;
+            p[i] -= n * (w[i] * dl);
+            p[j] += n * (w[j] * dl);
         }
-        let (i, j) = (r.i as usize, r.j as usize);
-        let d = p[j] - p[i];
-        let l = d.norm();
-        if l == 0.0 {
-            continue;
-        }
-        let n = d * (1.0 / l);
-        let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
-        let dl = -(l - r.rest + r.damping * relative) * r.inv_denominator;
-        p[i] -= n * (w[i] * dl);
-        p[j] += n * (w[j] * dl);
     }
 }
 
@@ -199,9 +201,8 @@ mod tests {
     use crate::cloth::mesh::{grid, Mesh, Plane};
     use crate::cloth::springs::{grid_springs, Material};
 
-    #[test]
-    fn the_dispatched_sweep_gives_the_baseline_sweeps_bits() {
-        let (nx, ny) = (9, 7);
+    /// A grid sheet of `nx × ny` particles and its springs.
+    fn sheet(nx: usize, ny: usize) -> (Mesh, Vec<Spring>) {
         let (v, t) = grid(0.3, 0.2, nx, ny, [0.0; 3], Plane::Xz).unwrap();
         let mesh = Mesh::new(&v, &t, 0.2).unwrap();
         let material = Material {
@@ -211,6 +212,12 @@ mod tests {
             damping_time: 1e-4,
         };
         let springs = grid_springs(&mesh, nx, ny, &material).unwrap();
+        (mesh, springs)
+    }
+
+    #[test]
+    fn the_dispatched_sweep_gives_the_baseline_sweeps_bits() {
+        let (mesh, springs) = sheet(9, 7);
         let mut c = Constraints::new(&springs, 1e-3);
         let mut w: Vec<f64> = mesh.mass.iter().map(|m| 1.0 / m).collect();
         w[0] = 0.0;
@@ -242,16 +249,7 @@ mod tests {
 
     #[test]
     fn the_sweep_visits_every_spring_once_near_its_place_and_apart_from_its_predecessors() {
-        let (nx, ny) = (23, 17);
-        let (v, t) = grid(0.5, 0.4, nx, ny, [0.0; 3], Plane::Xy).unwrap();
-        let mesh = Mesh::new(&v, &t, 0.2).unwrap();
-        let material = Material {
-            stretch: 1000.0,
-            shear: 10.0,
-            bending: 1e-5,
-            damping_time: 1e-4,
-        };
-        let springs = grid_springs(&mesh, nx, ny, &material).unwrap();
+        let (_, springs) = sheet(23, 17);
         let order = sweep_order(&springs);
         let mut sorted = order.clone();
         sorted.sort_unstable();

@@ -11,7 +11,7 @@
 use nalgebra::Vector3;
 
 use crate::cloth::simd::avx2_dispatch;
-use crate::cloth::triangle_tree::TriangleTree;
+use crate::cloth::triangle_tree::{overlap, TriangleTree};
 
 /// Candidate pairs and the exclusion data of self-collision.
 pub struct SelfCollision {
@@ -45,12 +45,6 @@ struct Scratch {
     stack: Vec<u32>,
     near: Vec<u32>,
     found: Vec<u32>,
-}
-
-#[inline]
-fn overlap(lo: &Vector3<f64>, hi: &Vector3<f64>, l: &Vector3<f64>, h: &Vector3<f64>) -> bool {
-    // Without short-circuits: which comparison fails is unpredictable, one branch is cheaper.
-    (lo.x <= h.x) & (hi.x >= l.x) & (lo.y <= h.y) & (hi.y >= l.y) & (lo.z <= h.z) & (hi.z >= l.z)
 }
 
 impl SelfCollision {

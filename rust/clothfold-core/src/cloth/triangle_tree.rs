@@ -29,8 +29,9 @@ pub struct TriangleTree {
     order: Vec<u32>,
 }
 
+/// Whether boxes `lo..hi` and `l..h` overlap (touching counts).
 #[inline]
-fn overlap(lo: &Vector3<f64>, hi: &Vector3<f64>, l: &Vector3<f64>, h: &Vector3<f64>) -> bool {
+pub fn overlap(lo: &Vector3<f64>, hi: &Vector3<f64>, l: &Vector3<f64>, h: &Vector3<f64>) -> bool {
     // Without short-circuits: which comparison fails is unpredictable, one branch is cheaper.
     (lo.x <= h.x) & (hi.x >= l.x) & (lo.y <= h.y) & (hi.y >= l.y) & (lo.z <= h.z) & (hi.z >= l.z)
 }

@@ -15,9 +15,11 @@ pub mod mesh;
 pub mod obstacles;
 pub mod pd;
 pub mod self_collision;
+mod simd;
 pub mod simulate;
 pub mod springs;
 pub mod symplectic;
+pub mod triangle_tree;
 pub mod xpbd;
 
 pub use aero::Air;

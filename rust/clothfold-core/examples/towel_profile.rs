@@ -71,6 +71,7 @@ fn main() {
         velocity_damping: 0.0,
         long_range_attachments: true,
         iterations: 10,
+        cg: Default::default(),
         max_speed: 100.0,
         markers: Vec::new(),
         record_positions: true,

@@ -207,4 +207,5 @@ def test_sweep_table_of_a_seed_without_learnt_episodes() -> None:
     row = {"seed": 7, "episodes": None, "interaction_seconds": None, "cost": [40.0], "wall_seconds": 3.0}
     table = sweep_table([{**row, "optimisation_seconds": [], "optimisation_cpu_seconds": []}])
     assert "| 7 | none in 1 | - | 40.0 | - | - | 3 |" in table
-    assert "0 of 1 seeds succeeded" in table
+    assert "0 of 1 seeds succeeded; trials to success: none succeeded; policy optimisation: none run." in table
+    assert "nan" not in table

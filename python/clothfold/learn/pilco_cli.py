@@ -155,12 +155,15 @@ def sweep_table(summaries: list[dict[str, Any]]) -> str:
     opts = [t for s in summaries for t in s["optimisation_seconds"]]
     cpus = [t for s in summaries for t in s["optimisation_cpu_seconds"]]
     lines.append("")
+    trials = f"median {np.median(ok):g}, mean {np.mean(ok):.1f}, range {min(ok)}-{max(ok)}" if ok else "none succeeded"
+    optimisations = (
+        f"median {np.median(opts):.1f} s wall, {np.median(cpus):.1f} s CPU over {len(opts)} optimisations"
+        if opts
+        else "none run"
+    )
     lines.append(
-        f"{len(ok)} of {len(summaries)} seeds succeeded; trials to success: median "
-        f"{np.median(ok) if ok else float('nan'):g}, mean {np.mean(ok) if ok else float('nan'):.1f}, "
-        f"range {min(ok) if ok else '-'}-{max(ok) if ok else '-'}; policy optimisation: median "
-        f"{np.median(opts) if opts else float('nan'):.1f} s wall, "
-        f"{np.median(cpus) if cpus else float('nan'):.1f} s CPU over {len(opts)} optimisations."
+        f"{len(ok)} of {len(summaries)} seeds succeeded; trials to success: {trials}; policy optimisation: "
+        f"{optimisations}."
     )
     return "\n".join(lines) + "\n"
 

@@ -35,8 +35,6 @@ pub struct Constraints {
 impl Constraints {
     /// Prepares `springs` for step length `h`.
     pub fn new(springs: &[Spring], h: f64) -> Constraints {
-        let order = sweep_order(springs);
-        let springs: Vec<Spring> = order.iter().map(|&k| springs[k]).collect();
         Constraints {
             records: springs
                 .iter()
@@ -66,42 +64,6 @@ impl Constraints {
             };
         }
     }
-}
-
-/// How many springs before it a spring of the sweep should share no particle with.
-const SPREAD: usize = 4;
-
-/// How far ahead in the springs' order the sweep looks for one that meets [`SPREAD`].
-const LOOKAHEAD: usize = 64;
-
-/// The order in which a sweep visits `springs`: their own order, except that each next spring
-/// is the first of the next [`LOOKAHEAD`] not yet visited that shares no particle with the
-/// last [`SPREAD`] visited (the first not yet visited when none does). A spring is thus never
-/// moved ahead of one more than `LOOKAHEAD` places before it, and the sweep keeps its direction
-/// across the mesh.
-pub fn sweep_order(springs: &[Spring]) -> Vec<usize> {
-    let n = springs.iter().map(|s| s.i.max(s.j) + 1).max().unwrap_or(0);
-    let mut last_visit = vec![usize::MAX; n];
-    let mut visited = vec![false; springs.len()];
-    let mut order = Vec::with_capacity(springs.len());
-    let mut first = 0;
-    while order.len() < springs.len() {
-        while visited[first] {
-            first += 1;
-        }
-        let t = order.len();
-        let apart = |p: usize| last_visit[p] == usize::MAX || t - last_visit[p] > SPREAD;
-        let pick = (first..springs.len())
-            .filter(|&k| !visited[k])
-            .take(LOOKAHEAD)
-            .find(|&k| apart(springs[k].i) && apart(springs[k].j))
-            .unwrap_or(first);
-        visited[pick] = true;
-        last_visit[springs[pick].i] = t;
-        last_visit[springs[pick].j] = t;
-        order.push(pick);
-    }
-    order
 }
 
 avx2_dispatch! {
@@ -245,39 +207,5 @@ mod tests {
                 .collect()
         };
         assert_eq!(bits(&a), bits(&b));
-    }
-
-    #[test]
-    fn the_sweep_visits_every_spring_once_near_its_place_and_apart_from_its_predecessors() {
-        let (_, springs) = sheet(23, 17);
-        let order = sweep_order(&springs);
-        let mut sorted = order.clone();
-        sorted.sort_unstable();
-        assert_eq!(sorted, (0..springs.len()).collect::<Vec<_>>());
-        // No spring is visited before one that comes more than LOOKAHEAD places earlier.
-        let mut lowest_unvisited = 0;
-        let mut done = vec![false; springs.len()];
-        for &k in &order {
-            assert!(k < lowest_unvisited + LOOKAHEAD, "spring {k} jumped ahead");
-            done[k] = true;
-            while lowest_unvisited < springs.len() && done[lowest_unvisited] {
-                lowest_unvisited += 1;
-            }
-        }
-        // Almost every spring shares no particle with the SPREAD springs before it.
-        let touching = (1..order.len())
-            .filter(|&t| {
-                let s = springs[order[t]];
-                order[t.saturating_sub(SPREAD)..t].iter().any(|&k| {
-                    let r = springs[k];
-                    [r.i, r.j].contains(&s.i) || [r.i, r.j].contains(&s.j)
-                })
-            })
-            .count();
-        assert!(
-            touching * 50 < order.len(),
-            "{touching} of {} springs touch a predecessor",
-            order.len()
-        );
     }
 }

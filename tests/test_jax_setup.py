@@ -34,7 +34,8 @@ def test_importing_pilco_sets_the_eigen_flag_once(given: str | None, expected: s
 def test_importing_pilco_runs_cpu_computations_synchronously() -> None:
     probe = (
         "import clothfold.learn.gp, jax, jax.numpy as jnp;"
-        "print(jax.config.read('jax_cpu_enable_async_dispatch'));print(float(jnp.linalg.cholesky(jnp.eye(3) * 4.0)[0, 0]))"
+        "print(jax.config.read('jax_cpu_enable_async_dispatch'));"
+        "print(float(jnp.linalg.cholesky(jnp.eye(3) * 4.0)[0, 0]))"
     )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-2:] == ["False", "2.0"]

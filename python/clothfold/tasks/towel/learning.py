@@ -268,18 +268,19 @@ def learn(training: TrainingSet, *, seed: int, out: str | Path, config: LearnCon
         )
     if training.skipped:
         notes.append(f"{len(training.skipped)} captures could not be cleaned and were skipped: {training.skipped}")
+    # The action the method returns: the best-rewarded one it executed (θ_top; for the modified
+    # PoWER also the point its update contracts to). Its re-executions start from a robot of
+    # their own, as the rollouts did, so that they do not depend on the last rollout's pose.
+    result = max(range(len(records)), key=lambda k: records[k]["reward"])
+    evaluation = _evaluate(config, finals, executed[result][0], seed) if config.evaluations else None
     if config.method == "explore":
-        final = max(range(len(records)), key=lambda k: records[k]["reward"])
+        final = result
         converged_at = None
     else:
         assert search is not None
         final = len(records) - 1
         converged_at = len(records) if search.converged else None
     first_success = next((k + 1 for k, r in enumerate(records) if r["fold_quality"] >= SUCCESS_QUALITY), None)
-    # The action the method returns: the best-rewarded one it executed (θ_top; for the modified
-    # PoWER also the point its update contracts to).
-    result = max(range(len(records)), key=lambda k: records[k]["reward"])
-    evaluation = _evaluate(config, training, executed[result][0], seed) if config.evaluations else None
     summary = {
         "seed": seed,
         "method": config.method,
@@ -317,16 +318,17 @@ def learn(training: TrainingSet, *, seed: int, out: str | Path, config: LearnCon
     return summary
 
 
-def _evaluate(config: LearnConfig, training: TrainingSet, action: NDArray[np.float64], seed: int) -> dict[str, Any]:
-    """Re-executes ``action`` ``config.evaluations`` times with smooth execution jitter."""
+def _evaluate(
+    config: LearnConfig, finals: NDArray[np.float64], action: NDArray[np.float64], seed: int
+) -> dict[str, Any]:
+    """Re-executes ``action`` ``config.evaluations`` times with smooth execution jitter,
+    rewarded against ``finals``."""
     rng = np.random.default_rng([seed, 0x65_76_61_6C])  # a stream of its own
     jitter = ActionNoise.time_basis(FIXED_FRAMES, amplitude=config.evaluation_jitter)
     rewards, qualities = [], []
     with Robot(wam_torso()) as robot:
         for _ in range(config.evaluations):
-            r = execute(
-                config.task, robot, action + jitter.sample(rng), training.finals, rng=rng, config=config.rollout
-            )
+            r = execute(config.task, robot, action + jitter.sample(rng), finals, rng=rng, config=config.rollout)
             rewards.append(r.reward)
             qualities.append(r.fold_quality)
     q = np.array(qualities)

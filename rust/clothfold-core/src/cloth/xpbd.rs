@@ -1,17 +1,22 @@
 //! XPBD distance constraints with compliance and damping, one Gauss–Seidel sweep per substep.
 //!
-//! The sweep visits the springs in the mesh's own order (row by row on a grid, so corrections
-//! travel from a held edge across the sheet within one sweep), lightly shuffled so that each
-//! spring shares no particle with the few before it: a spring that reads what the previous one
-//! has just written must wait for its square root and division, so the unshuffled sweep runs at
-//! the latency of one projection per spring, the shuffled one at the processor's throughput.
+//! The sweep's result is that of visiting the springs in the mesh's own order (row by row on a
+//! grid, so corrections travel from a held edge across the sheet within one sweep). It is
+//! executed level by level: a spring's level is one more than the highest level of the earlier
+//! springs it shares a particle with. Springs that share a particle keep their relative order
+//! (their levels increase along the mesh order), so each reads exactly the positions it would
+//! read in the mesh order, and the output is bit-identical; springs of one level share no
+//! particle, so they are projected four at a time, the arithmetic in vector lanes. A 64 × 64
+//! grid's 23 938 springs fall into 257 levels.
 
 use nalgebra::Vector3;
 
 use crate::cloth::attachments::{project_tethers, Tether};
 use crate::cloth::integrator::{Collide, State, Substep};
-use crate::cloth::simd::avx2_dispatch;
 use crate::cloth::springs::Spring;
+
+/// Springs projected together: the width of a vector of four `f64`.
+const LANES: usize = 4;
 
 /// One spring as an XPBD constraint, packed so that a sweep reads one record per spring.
 #[derive(Debug, Clone, Copy)]
@@ -25,72 +30,325 @@ struct Record {
     inv_denominator: f64,
 }
 
-/// The springs as XPBD constraints for a fixed step `h`.
+/// `LANES` springs of one level (so sharing no particle), field by field.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(32))]
+struct Group {
+    rest: [f64; LANES],
+    damping: [f64; LANES],
+    inv_denominator: [f64; LANES],
+    /// The particles' inverse masses, as of the last [`Constraints::set_inverse_masses`].
+    wi: [f64; LANES],
+    wj: [f64; LANES],
+    i: [u32; LANES],
+    j: [u32; LANES],
+}
+
+/// The springs as XPBD constraints for a fixed step `h`, in sweep order.
 pub struct Constraints {
-    records: Vec<Record>,
-    /// Time-scaled compliance α̃ = 1 / (k h²).
-    compliance: Vec<f64>,
+    /// Each level's first `LANES · k` springs (in the mesh's order), `LANES` at a time.
+    groups: Vec<Group>,
+    /// Time-scaled compliance α̃ = 1 / (k h²) of the groups' springs.
+    group_compliance: Vec<[f64; LANES]>,
+    /// Each level's remaining springs.
+    singles: Vec<Record>,
+    single_compliance: Vec<f64>,
+    /// Level `k` is `groups[levels[k].0..levels[k + 1].0]` and
+    /// `singles[levels[k].1..levels[k + 1].1]`.
+    levels: Vec<(usize, usize)>,
+    /// One more than the highest particle index.
+    particles: usize,
+}
+
+/// The sweep order of `springs`: the permutation (`order[k]` is the spring swept `k`-th) and the
+/// level bounds (level `k` is `order[bounds[k]..bounds[k + 1]]`).
+fn schedule(springs: &[Spring]) -> (Vec<usize>, Vec<usize>) {
+    let particles = springs.iter().map(|s| s.i.max(s.j) + 1).max().unwrap_or(0);
+    // `next[p]`: the lowest level a later spring touching particle `p` may take.
+    let mut next = vec![0usize; particles];
+    let level: Vec<usize> = springs
+        .iter()
+        .map(|s| {
+            let l = next[s.i].max(next[s.j]);
+            next[s.i] = l + 1;
+            next[s.j] = l + 1;
+            l
+        })
+        .collect();
+    let count = level.iter().max().map_or(0, |&l| l + 1);
+    let mut bounds = vec![0usize; count + 1];
+    for &l in &level {
+        bounds[l + 1] += 1;
+    }
+    for k in 0..count {
+        bounds[k + 1] += bounds[k];
+    }
+    let mut fill = bounds.clone();
+    let mut order = vec![0usize; springs.len()];
+    for (s, &l) in level.iter().enumerate() {
+        order[fill[l]] = s;
+        fill[l] += 1;
+    }
+    (order, bounds)
+}
+
+/// `1 / ((1 + γ)(w_i + w_j) + α̃)`, or 0 when both particles are held.
+fn inverse_denominator(damping: f64, wsum: f64, compliance: f64) -> f64 {
+    if wsum == 0.0 {
+        0.0
+    } else {
+        1.0 / ((1.0 + damping) * wsum + compliance)
+    }
 }
 
 impl Constraints {
     /// Prepares `springs` for step length `h`.
     pub fn new(springs: &[Spring], h: f64) -> Constraints {
-        Constraints {
-            records: springs
-                .iter()
-                .map(|s| Record {
-                    i: s.i as u32,
-                    j: s.j as u32,
-                    rest: s.rest,
-                    damping: s.damping / (s.stiffness * h),
-                    inv_denominator: 0.0,
-                })
-                .collect(),
-            compliance: springs
-                .iter()
-                .map(|s| 1.0 / (s.stiffness * h * h))
-                .collect(),
+        let (order, bounds) = schedule(springs);
+        let record = |s: &Spring| Record {
+            i: s.i as u32,
+            j: s.j as u32,
+            rest: s.rest,
+            damping: s.damping / (s.stiffness * h),
+            inv_denominator: 0.0,
+        };
+        let compliance = |s: &Spring| 1.0 / (s.stiffness * h * h);
+        let mut c = Constraints {
+            groups: Vec::new(),
+            group_compliance: Vec::new(),
+            singles: Vec::new(),
+            single_compliance: Vec::new(),
+            levels: vec![(0, 0)],
+            particles: springs.iter().map(|s| s.i.max(s.j) + 1).max().unwrap_or(0),
+        };
+        for level in bounds.windows(2) {
+            let mut chunks = order[level[0]..level[1]].chunks_exact(LANES);
+            for chunk in &mut chunks {
+                let mut g = Group::default();
+                let mut alpha = [0.0; LANES];
+                for (k, &s) in chunk.iter().enumerate() {
+                    let r = record(&springs[s]);
+                    (g.i[k], g.j[k], g.rest[k], g.damping[k]) = (r.i, r.j, r.rest, r.damping);
+                    alpha[k] = compliance(&springs[s]);
+                }
+                c.groups.push(g);
+                c.group_compliance.push(alpha);
+            }
+            for &s in chunks.remainder() {
+                c.singles.push(record(&springs[s]));
+                c.single_compliance.push(compliance(&springs[s]));
+            }
+            c.levels.push((c.groups.len(), c.singles.len()));
         }
+        c
     }
 
     /// Updates the cached denominators for inverse masses `w` (call when grasps change).
     pub fn set_inverse_masses(&mut self, w: &[f64]) {
-        for (r, &alpha) in self.records.iter_mut().zip(&self.compliance) {
+        for (g, alpha) in self.groups.iter_mut().zip(&self.group_compliance) {
+            for k in 0..LANES {
+                g.wi[k] = w[g.i[k] as usize];
+                g.wj[k] = w[g.j[k] as usize];
+                g.inv_denominator[k] =
+                    inverse_denominator(g.damping[k], g.wi[k] + g.wj[k], alpha[k]);
+            }
+        }
+        for (r, &alpha) in self.singles.iter_mut().zip(&self.single_compliance) {
             let wsum = w[r.i as usize] + w[r.j as usize];
-            r.inv_denominator = if wsum == 0.0 {
-                0.0
-            } else {
-                1.0 / ((1.0 + r.damping) * wsum + alpha)
-            };
+            r.inv_denominator = inverse_denominator(r.damping, wsum, alpha);
         }
     }
 }
 
-avx2_dispatch! {
-    /// One Gauss–Seidel sweep over the constraints.
-    fn sweep(
-        records: &[Record],
+/// Projects one spring.
+#[inline(always)]
+fn project_one(r: &Record, w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) {
+    if r.inv_denominator == 0.0 {
+        return;
+    }
+    let (i, j) = (r.i as usize, r.j as usize);
+    let d = p[j] - p[i];
+    let l = d.norm();
+    if l == 0.0 {
+        return;
+    }
+    let n = d * (1.0 / l);
+    let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
+    let dl = -(l - r.rest + r.damping * relative) * r.inv_denominator;
+    p[i] -= n * (w[i] * dl);
+    p[j] += n * (w[j] * dl);
+}
+
+/// Projects a group's springs one after the other, with [`project_one`]'s operations.
+#[inline(always)]
+fn project_group(g: &Group, p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) {
+    for k in 0..LANES {
+        if g.inv_denominator[k] == 0.0 {
+            continue;
+        }
+        let (i, j) = (g.i[k] as usize, g.j[k] as usize);
+        let d = p[j] - p[i];
+        let l = d.norm();
+        if l == 0.0 {
+            continue;
+        }
+        let n = d * (1.0 / l);
+        let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
+        let dl = -(l - g.rest[k] + g.damping[k] * relative) * g.inv_denominator[k];
+        p[i] -= n * (g.wi[k] * dl);
+        p[j] += n * (g.wj[k] * dl);
+    }
+}
+
+/// The sweep with one spring at a time.
+fn sweep_scalar(c: &Constraints, w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) {
+    for bounds in c.levels.windows(2) {
+        for g in &c.groups[bounds[0].0..bounds[1].0] {
+            project_group(g, p, x_prev);
+        }
+        for r in &c.singles[bounds[0].1..bounds[1].1] {
+            project_one(r, w, p, x_prev);
+        }
+    }
+}
+
+/// The sweep with each group's springs in the lanes of AVX2 vectors: the same IEEE operations
+/// as [`project_one`]'s, lane by lane (no fused multiply-add), so the same bits.
+#[cfg(target_arch = "x86_64")]
+mod lanes {
+    use std::arch::x86_64::*;
+
+    use nalgebra::Vector3;
+
+    use super::{project_one, Constraints, Group};
+
+    const _: () = assert!(std::mem::size_of::<Vector3<f64>>() == 3 * 8);
+
+    /// The x, y and z of particles `idx` of the packed coordinates `q`.
+    ///
+    /// # Safety
+    /// Every `idx[k]` must be a particle of `q`, and the processor must have AVX2.
+    #[inline(always)]
+    unsafe fn load(q: *const f64, idx: &[u32; 4]) -> [__m256d; 3] {
+        let at = |k: usize| q.add(3 * idx[k] as usize);
+        let even = _mm256_insertf128_pd(
+            _mm256_castpd128_pd256(_mm_loadu_pd(at(0))),
+            _mm_loadu_pd(at(2)),
+            1,
+        );
+        let odd = _mm256_insertf128_pd(
+            _mm256_castpd128_pd256(_mm_loadu_pd(at(1))),
+            _mm_loadu_pd(at(3)),
+            1,
+        );
+        [
+            _mm256_unpacklo_pd(even, odd),
+            _mm256_unpackhi_pd(even, odd),
+            _mm256_set_pd(*at(3).add(2), *at(2).add(2), *at(1).add(2), *at(0).add(2)),
+        ]
+    }
+
+    /// Writes `v` to particles `idx` of `q`.
+    ///
+    /// # Safety
+    /// As [`load`].
+    #[inline(always)]
+    unsafe fn store(q: *mut f64, idx: &[u32; 4], v: [__m256d; 3]) {
+        let at = |k: usize| q.add(3 * idx[k] as usize);
+        let even = _mm256_unpacklo_pd(v[0], v[1]);
+        let odd = _mm256_unpackhi_pd(v[0], v[1]);
+        _mm_storeu_pd(at(0), _mm256_castpd256_pd128(even));
+        _mm_storeu_pd(at(2), _mm256_extractf128_pd(even, 1));
+        _mm_storeu_pd(at(1), _mm256_castpd256_pd128(odd));
+        _mm_storeu_pd(at(3), _mm256_extractf128_pd(odd, 1));
+        let mut z = [0.0; 4];
+        _mm256_storeu_pd(z.as_mut_ptr(), v[2]);
+        for (k, &zk) in z.iter().enumerate() {
+            *at(k).add(2) = zk;
+        }
+    }
+
+    /// Projects a group's four springs at once.
+    ///
+    /// # Safety
+    /// The group's particles must be particles of `p` and `x_prev`, and the processor must have
+    /// AVX2.
+    #[inline(always)]
+    unsafe fn project(g: &Group, p: *mut f64, x_prev: *const f64) {
+        let pi = load(p, &g.i);
+        let pj = load(p, &g.j);
+        let xi = load(x_prev, &g.i);
+        let xj = load(x_prev, &g.j);
+        let d = [0, 1, 2].map(|c| _mm256_sub_pd(pj[c], pi[c]));
+        let v = [0, 1, 2]
+            .map(|c| _mm256_add_pd(_mm256_sub_pd(_mm256_sub_pd(pj[c], xj[c]), pi[c]), xi[c]));
+        let square = |a: [__m256d; 3], b: [__m256d; 3]| {
+            _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(a[0], b[0]), _mm256_mul_pd(a[1], b[1])),
+                _mm256_mul_pd(a[2], b[2]),
+            )
+        };
+        let l = _mm256_sqrt_pd(square(d, d));
+        let inv = _mm256_div_pd(_mm256_set1_pd(1.0), l);
+        let n = d.map(|dc| _mm256_mul_pd(dc, inv));
+        let relative = square(v, n);
+        let rest = _mm256_load_pd(g.rest.as_ptr());
+        let damping = _mm256_load_pd(g.damping.as_ptr());
+        let inv_den = _mm256_load_pd(g.inv_denominator.as_ptr());
+        let stretch = _mm256_add_pd(_mm256_sub_pd(l, rest), _mm256_mul_pd(damping, relative));
+        let dl = _mm256_mul_pd(_mm256_xor_pd(stretch, _mm256_set1_pd(-0.0)), inv_den);
+        let si = _mm256_mul_pd(_mm256_load_pd(g.wi.as_ptr()), dl);
+        let sj = _mm256_mul_pd(_mm256_load_pd(g.wj.as_ptr()), dl);
+        let zero = _mm256_setzero_pd();
+        let active = _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_NEQ_UQ>(inv_den, zero),
+            _mm256_cmp_pd::<_CMP_NEQ_UQ>(l, zero),
+        );
+        let new_i = [0, 1, 2].map(|c| {
+            _mm256_blendv_pd(pi[c], _mm256_sub_pd(pi[c], _mm256_mul_pd(n[c], si)), active)
+        });
+        let new_j = [0, 1, 2].map(|c| {
+            _mm256_blendv_pd(pj[c], _mm256_add_pd(pj[c], _mm256_mul_pd(n[c], sj)), active)
+        });
+        store(p, &g.i, new_i);
+        store(p, &g.j, new_j);
+    }
+
+    /// The sweep, groups in vector lanes.
+    ///
+    /// # Safety
+    /// The processor must have AVX2 (the particles are checked).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn sweep(
+        c: &Constraints,
         w: &[f64],
         p: &mut [Vector3<f64>],
         x_prev: &[Vector3<f64>],
-    ) as sweep_kernel {
-        for r in records {
-            if r.inv_denominator == 0.0 {
-                continue;
+    ) {
+        assert!(c.particles <= p.len() && c.particles <= x_prev.len() && c.particles <= w.len());
+        for bounds in c.levels.windows(2) {
+            let (q, x) = (p.as_mut_ptr() as *mut f64, x_prev.as_ptr() as *const f64);
+            for g in &c.groups[bounds[0].0..bounds[1].0] {
+                // SAFETY: every particle of every group is below `c.particles` (checked above),
+                // a group's particles are distinct, and the processor has AVX2.
+                unsafe { project(g, q, x) };
             }
-            let (i, j) = (r.i as usize, r.j as usize);
-            let d = p[j] - p[i];
-            let l = d.norm();
-            if l == 0.0 {
-                continue;
+            for r in &c.singles[bounds[0].1..bounds[1].1] {
+                project_one(r, w, p, x_prev);
             }
-            let n = d * (1.0 / l);
-            let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
-            let dl = -(l - r.rest + r.damping * relative) * r.inv_denominator;
-            p[i] -= n * (w[i] * dl);
-            p[j] += n * (w[j] * dl);
         }
     }
+}
+
+/// One Gauss–Seidel sweep over the constraints, level by level: groups in vector lanes when the
+/// processor has AVX2, one spring at a time otherwise (the same bits either way).
+fn sweep(c: &Constraints, w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above.
+        return unsafe { lanes::sweep(c, w, p, x_prev) };
+    }
+    sweep_scalar(c, w, p, x_prev);
 }
 
 /// Scratch buffers reused across substeps.
@@ -147,7 +405,7 @@ pub fn step(
         scratch.p[i] = target;
     }
     let (p, x_prev) = (&mut scratch.p, &scratch.x_prev);
-    sweep(&constraints.records, sub.inv_mass, p, x_prev);
+    sweep(constraints, sub.inv_mass, p, x_prev);
     project_tethers(tethers, p);
     collide(p, x_prev);
     let inv_h = 1.0 / h;
@@ -177,35 +435,132 @@ mod tests {
         (mesh, springs)
     }
 
-    #[test]
-    fn the_dispatched_sweep_gives_the_baseline_sweeps_bits() {
-        let (mesh, springs) = sheet(9, 7);
-        let mut c = Constraints::new(&springs, 1e-3);
-        let mut w: Vec<f64> = mesh.mass.iter().map(|m| 1.0 / m).collect();
-        w[0] = 0.0;
-        c.set_inverse_masses(&w);
-        let mut seed: u64 = 0x1234_5678_9abc_def1;
-        let mut jitter = move || {
+    /// The sweep as written before the level schedule: one spring after the other in the
+    /// mesh's order.
+    fn sweep_in_mesh_order(
+        springs: &[Spring],
+        h: f64,
+        w: &[f64],
+        p: &mut [Vector3<f64>],
+        x_prev: &[Vector3<f64>],
+    ) {
+        for s in springs {
+            let (i, j) = (s.i, s.j);
+            let damping = s.damping / (s.stiffness * h);
+            let wsum = w[i] + w[j];
+            if wsum == 0.0 {
+                continue;
+            }
+            let inv_denominator = 1.0 / ((1.0 + damping) * wsum + 1.0 / (s.stiffness * h * h));
+            let d = p[j] - p[i];
+            let l = d.norm();
+            if l == 0.0 {
+                continue;
+            }
+            let n = d * (1.0 / l);
+            let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
+            let dl = -(l - s.rest + damping * relative) * inv_denominator;
+            p[i] -= n * (w[i] * dl);
+            p[j] += n * (w[j] * dl);
+        }
+    }
+
+    /// A xorshift generator of uniform numbers in [-0.5, 0.5).
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let x_prev = mesh.rest.clone();
-        let start: Vec<Vector3<f64>> = x_prev
-            .iter()
-            .map(|p| p + Vector3::new(jitter(), jitter(), jitter()) * 0.02)
-            .collect();
-        let (mut a, mut b) = (start.clone(), start);
-        for _ in 0..5 {
-            sweep(&c.records, &w, &mut a, &x_prev);
-            sweep_kernel(&c.records, &w, &mut b, &x_prev);
         }
-        let bits = |x: &[Vector3<f64>]| -> Vec<u64> {
-            x.iter()
-                .flat_map(|p| p.iter().map(|c| c.to_bits()))
-                .collect()
-        };
-        assert_eq!(bits(&a), bits(&b));
+    }
+
+    fn bits(x: &[Vector3<f64>]) -> Vec<u64> {
+        x.iter()
+            .flat_map(|p| p.iter().map(|c| c.to_bits()))
+            .collect()
+    }
+
+    #[test]
+    fn a_level_shares_no_particle_and_shared_particles_keep_the_mesh_order() {
+        let mut rand = uniform(0x9e37_79b9_7f4a_7c15);
+        for trial in 0..50 {
+            let particles = 2 + trial % 17;
+            let springs: Vec<Spring> = (0..3 * particles)
+                .map(|_| {
+                    let i = ((rand() + 0.5) * particles as f64) as usize;
+                    let j =
+                        (i + 1 + ((rand() + 0.5) * (particles - 1) as f64) as usize) % particles;
+                    Spring {
+                        i,
+                        j,
+                        rest: 0.1,
+                        stiffness: 1.0,
+                        damping: 0.0,
+                        kind: crate::cloth::springs::SpringKind::Structural,
+                    }
+                })
+                .collect();
+            let (order, bounds) = schedule(&springs);
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, (0..springs.len()).collect::<Vec<_>>());
+            assert_eq!(*bounds.last().unwrap(), springs.len());
+            for level in bounds.windows(2) {
+                let mut seen = std::collections::HashSet::new();
+                for &k in &order[level[0]..level[1]] {
+                    assert!(seen.insert(springs[k].i), "trial {trial}");
+                    assert!(seen.insert(springs[k].j), "trial {trial}");
+                }
+            }
+            let mut position = vec![0; springs.len()];
+            for (at, &k) in order.iter().enumerate() {
+                position[k] = at;
+            }
+            for a in 0..springs.len() {
+                for b in a + 1..springs.len() {
+                    let (sa, sb) = (&springs[a], &springs[b]);
+                    if [sa.i, sa.j].iter().any(|q| *q == sb.i || *q == sb.j) {
+                        assert!(position[a] < position[b], "trial {trial}: {a} {b}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_grid_sweeps_in_four_n_plus_one_levels() {
+        let (_, springs) = sheet(64, 64);
+        let (_, bounds) = schedule(&springs);
+        assert_eq!(bounds.len() - 1, 4 * 64 + 1);
+    }
+
+    #[test]
+    fn the_level_sweep_gives_the_mesh_order_sweeps_bits() {
+        let mut rand = uniform(0x1234_5678_9abc_def1);
+        for (nx, ny) in [(9, 7), (2, 2), (17, 3), (32, 32)] {
+            let (mesh, springs) = sheet(nx, ny);
+            let h = 1e-3;
+            let mut c = Constraints::new(&springs, h);
+            let mut w: Vec<f64> = mesh.mass.iter().map(|m| 1.0 / m).collect();
+            // Two held particles, one spring between held ones, and a spring of zero length.
+            w[0] = 0.0;
+            w[1] = 0.0;
+            c.set_inverse_masses(&w);
+            let x_prev = mesh.rest.clone();
+            let mut start: Vec<Vector3<f64>> = x_prev
+                .iter()
+                .map(|p| p + Vector3::new(rand(), rand(), rand()) * 0.02)
+                .collect();
+            start[nx] = start[0];
+            let (mut a, mut b, mut k) = (start.clone(), start.clone(), start);
+            for _ in 0..5 {
+                sweep_in_mesh_order(&springs, h, &w, &mut a, &x_prev);
+                sweep(&c, &w, &mut b, &x_prev);
+                sweep_scalar(&c, &w, &mut k, &x_prev);
+            }
+            assert_eq!(bits(&a), bits(&b), "{nx} x {ny}");
+            assert_eq!(bits(&a), bits(&k), "{nx} x {ny}");
+        }
     }
 }

@@ -42,6 +42,10 @@ from clothfold.sim import Air, Cloth, Grasp, Scene, Table, simulate
 
 SIDE, MASS, HEIGHT, DURATION, RATE = 0.5, 0.05, 0.4, 5.0, 120.0
 STRAIN_LIMIT, DEPTH_LIMIT = 0.10, 0.01
+# Substep candidates of the implicit and position-based simulators: every count up to 12, then
+# coarser; and of the explicit ones, which need hundreds.
+STEPS = [*range(1, 13), 16, 20, 24, 32, 48, 64]
+EXPLICIT = [10, 15, 20, 30, 40, 60, 80, 120, 160, 240, 320, 480, 640, 960, 1280, 1920, 2560]
 
 
 def towel(n: int) -> Cloth:
@@ -208,8 +212,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sizes", type=int, nargs="+", default=[16, 32, 64])
     args = parser.parse_args()
-    steps = [1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 48, 64]
-    explicit = [10, 15, 20, 30, 40, 60, 80, 120, 160, 240, 320, 480, 640, 960, 1280, 1920, 2560]
+    steps, explicit = STEPS, EXPLICIT
     rows = []
     implicit: list[tuple[int, Found | None, Found | None, Found | None]] = []
     last: dict[str, Found | None] = {"xpbd": None, "pd": None, "numpy": None, "bullet": None}

@@ -52,8 +52,7 @@ import numpy as np
 import sim_bench as bench
 
 Result = tuple[float, float, float]
-STEPS = [1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 48, 64]
-EXPLICIT = [10, 15, 20, 30, 40, 60, 80, 120, 160, 240, 320, 480, 640, 960, 1280, 1920, 2560]
+STEPS, EXPLICIT = bench.STEPS, bench.EXPLICIT
 
 # Our HAND_TOWEL (clothfold.sim.materials) in the peers' continuum units.
 STRETCH, BENDING, DAMPING_TIME = 4000.0, 3e-5, 2e-4

@@ -160,9 +160,14 @@ impl Constraints {
     }
 }
 
-/// Projects one spring.
+/// Projects one spring of inverse masses `wi`, `wj` (`r.inv_denominator` must be theirs).
 #[inline(always)]
-fn project_one(r: &Record, w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) {
+fn project_spring(
+    r: &Record,
+    (wi, wj): (f64, f64),
+    p: &mut [Vector3<f64>],
+    x_prev: &[Vector3<f64>],
+) {
     if r.inv_denominator == 0.0 {
         return;
     }
@@ -175,28 +180,28 @@ fn project_one(r: &Record, w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<
     let n = d * (1.0 / l);
     let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
     let dl = -(l - r.rest + r.damping * relative) * r.inv_denominator;
-    p[i] -= n * (w[i] * dl);
-    p[j] += n * (w[j] * dl);
+    p[i] -= n * (wi * dl);
+    p[j] += n * (wj * dl);
 }
 
-/// Projects a group's springs one after the other, with [`project_one`]'s operations.
+/// Projects one spring, its particles' inverse masses read from `w`.
+#[inline(always)]
+fn project_one(r: &Record, w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) {
+    project_spring(r, (w[r.i as usize], w[r.j as usize]), p, x_prev);
+}
+
+/// Projects a group's springs one after the other.
 #[inline(always)]
 fn project_group(g: &Group, p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]) {
     for k in 0..LANES {
-        if g.inv_denominator[k] == 0.0 {
-            continue;
-        }
-        let (i, j) = (g.i[k] as usize, g.j[k] as usize);
-        let d = p[j] - p[i];
-        let l = d.norm();
-        if l == 0.0 {
-            continue;
-        }
-        let n = d * (1.0 / l);
-        let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
-        let dl = -(l - g.rest[k] + g.damping[k] * relative) * g.inv_denominator[k];
-        p[i] -= n * (g.wi[k] * dl);
-        p[j] += n * (g.wj[k] * dl);
+        let r = Record {
+            i: g.i[k],
+            j: g.j[k],
+            rest: g.rest[k],
+            damping: g.damping[k],
+            inv_denominator: g.inv_denominator[k],
+        };
+        project_spring(&r, (g.wi[k], g.wj[k]), p, x_prev);
     }
 }
 
@@ -435,7 +440,7 @@ mod tests {
         (mesh, springs)
     }
 
-    /// The sweep as written before the level schedule: one spring after the other in the
+    /// The sweep as it was before the level schedule: one spring after the other in the
     /// mesh's order.
     fn sweep_in_mesh_order(
         springs: &[Spring],
@@ -445,23 +450,16 @@ mod tests {
         x_prev: &[Vector3<f64>],
     ) {
         for s in springs {
-            let (i, j) = (s.i, s.j);
             let damping = s.damping / (s.stiffness * h);
-            let wsum = w[i] + w[j];
-            if wsum == 0.0 {
-                continue;
-            }
-            let inv_denominator = 1.0 / ((1.0 + damping) * wsum + 1.0 / (s.stiffness * h * h));
-            let d = p[j] - p[i];
-            let l = d.norm();
-            if l == 0.0 {
-                continue;
-            }
-            let n = d * (1.0 / l);
-            let relative = (p[j] - x_prev[j] - p[i] + x_prev[i]).dot(&n);
-            let dl = -(l - s.rest + damping * relative) * inv_denominator;
-            p[i] -= n * (w[i] * dl);
-            p[j] += n * (w[j] * dl);
+            let alpha = 1.0 / (s.stiffness * h * h);
+            let r = Record {
+                i: s.i as u32,
+                j: s.j as u32,
+                rest: s.rest,
+                damping,
+                inv_denominator: inverse_denominator(damping, w[s.i] + w[s.j], alpha),
+            };
+            project_one(&r, w, p, x_prev);
         }
     }
 

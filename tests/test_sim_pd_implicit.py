@@ -1,5 +1,6 @@
 """The implicit integrators, projective dynamics (``integrator="pd"``) and implicit Euler with
-conjugate gradients (``integrator="implicit"``), against the same physics as the others."""
+conjugate gradients (``integrator="implicit"``), against the same physics as the others (the
+hanging chain's frequency is tested for every integrator in ``test_sim_physics.py``)."""
 
 from __future__ import annotations
 
@@ -7,10 +8,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from scipy.special import j0
 
 from clothfold.exceptions import InvalidArgumentError
-from clothfold.sim import Air, Cloth, Grasp, Material, Scene, SimState, Table, simulate, simulate_many
+from clothfold.sim import Air, Cloth, Grasp, Material, Scene, Table, simulate, simulate_many
 
 G = 9.81
 SOFT = Material(areal_density=0.2, stretch=300.0, shear=30.0, bending=1e-6, damping_time=0.0, thickness=0.004)
@@ -48,40 +48,6 @@ def test_flat_sheet_reaches_the_terminal_speed(integrator: str) -> None:
     terminal = np.sqrt(2 * m * G / (air.density * air.drag * side * side))
     assert abs(-vz[r.times >= 2.5].mean() - terminal) / terminal <= 0.05
     assert np.all(-vz[1:] <= terminal * 1.05)
-
-
-def chain_omega(**how: Any) -> float:
-    length, rows = 1.0, 41
-    chain = Material(areal_density=0.2, stretch=2e4, shear=0.0, bending=0.0, damping_time=0.0, thickness=0.002)
-    strip = Cloth.grid(0.01, length, 2, rows, material=chain, origin=(0, 0, 1.5), plane="xz", markers=None)
-    top = [2 * (rows - 1), 2 * rows - 1]
-    x0 = strip.positions.copy()
-    s = x0[:, 2] - x0[:, 2].min()
-    x0[:, 1] += 0.02 * j0(2.4048 * np.sqrt(s / length))
-    r = simulate(
-        strip,
-        Scene(),
-        [Grasp(particles=top, path=x0[top][None])],
-        duration=8.0,
-        record=("positions",),
-        state=SimState(x0, np.zeros_like(x0)),
-        **how,
-    )
-    assert r.positions is not None
-    bottom = r.positions[:, :2, 1].mean(1)
-    crossings = np.nonzero(np.diff(np.sign(bottom)) != 0)[0]
-    assert len(crossings) >= 8
-    tc = r.times[crossings] - bottom[crossings] * (r.times[1] - r.times[0]) / (
-        bottom[crossings + 1] - bottom[crossings]
-    )
-    return float(2 * np.pi / (2 * np.mean(np.diff(tc))))
-
-
-@pytest.mark.parametrize("integrator", METHODS)
-def test_hanging_strip_swings_at_the_chain_frequency(integrator: str) -> None:
-    expected = 1.2024 * np.sqrt(G / 1.0)
-    how = settings(integrator, {"substeps": 4, "iterations": 10}, {"substeps": 4})
-    assert abs(chain_omega(**how) - expected) / expected <= 0.05
 
 
 @pytest.mark.parametrize("integrator", METHODS)

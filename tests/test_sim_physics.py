@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 from scipy.special import j0
 
-from clothfold.sim import Air, Cloth, Grasp, Material, Obstacle, Scene, Table, simulate, simulate_many
+from clothfold.sim import Air, Cloth, Grasp, Material, Obstacle, Scene, SimState, Table, simulate, simulate_many
 
 G = 9.81
 SOFT = Material(areal_density=0.2, stretch=300.0, shear=30.0, bending=1e-6, damping_time=0.0, thickness=0.004)
@@ -49,7 +51,17 @@ def test_flat_sheet_reaches_the_terminal_speed() -> None:
     assert np.all(-vz[1:] <= terminal * 1.05)  # approached from below, never overshooting
 
 
-def test_hanging_strip_swings_at_the_chain_frequency() -> None:
+@pytest.mark.parametrize(
+    "how",
+    [
+        {"integrator": "xpbd", "substeps": 16},
+        {"integrator": "pd", "substeps": 4, "iterations": 10},
+        {"integrator": "implicit", "substeps": 4},
+    ],
+    ids=lambda how: how["integrator"],
+)
+def test_hanging_strip_swings_at_the_chain_frequency(how: dict[str, Any]) -> None:
+    """A 1 m strip started in the first mode's shape swings at ω₁ = 1.2024 √(g/L), every integrator."""
     length, rows = 1.0, 41
     chain = Material(areal_density=0.2, stretch=2e4, shear=0.0, bending=0.0, damping_time=0.0, thickness=0.002)
     strip = Cloth.grid(0.01, length, 2, rows, material=chain, origin=(0, 0, 1.5), plane="xz", markers=None)
@@ -58,16 +70,8 @@ def test_hanging_strip_swings_at_the_chain_frequency() -> None:
     s = x0[:, 2] - x0[:, 2].min()  # distance from the free end
     x0[:, 1] += 0.02 * j0(2.4048 * np.sqrt(s / length))  # the first mode's shape, across the strip's face
     hold = Grasp(particles=top, path=x0[top][None])
-    from clothfold.sim import SimState
-
     r = simulate(
-        strip,
-        Scene(),
-        [hold],
-        duration=8.0,
-        substeps=16,
-        record=("positions",),
-        state=SimState(x0, np.zeros_like(x0)),
+        strip, Scene(), [hold], duration=8.0, record=("positions",), state=SimState(x0, np.zeros_like(x0)), **how
     )
     assert r.positions is not None
     bottom = r.positions[:, :2, 1].mean(1)
@@ -76,8 +80,7 @@ def test_hanging_strip_swings_at_the_chain_frequency() -> None:
     tc = r.times[crossings] - bottom[crossings] * (r.times[1] - r.times[0]) / (
         bottom[crossings + 1] - bottom[crossings]
     )
-    period = 2 * np.mean(np.diff(tc))
-    omega = 2 * np.pi / period
+    omega = 2 * np.pi / (2 * np.mean(np.diff(tc)))
     expected = 1.2024 * np.sqrt(G / length)
     assert len(crossings) >= 8
     assert abs(omega - expected) / expected <= 0.05

@@ -25,6 +25,11 @@ pub struct SelfCollision {
     pub ahead: f64,
     neighbours: Vec<Vec<u32>>,
     pairs: Vec<(u32, u32)>,
+    /// The distinct triangles of `pairs`, ascending.
+    pair_triangles: Vec<u32>,
+    /// Each triangle of `pair_triangles`: its normal (unnormalised) at the substep's start
+    /// positions, set by [`SelfCollision::project`] (the other entries are stale).
+    prev_normals: Vec<Vector3<f64>>,
     /// Every pair whose reach boxes overlapped at the last full search, in pair order.
     reach: Vec<(u32, u32)>,
     /// The particles' reach boxes at the last full search.
@@ -76,6 +81,8 @@ impl SelfCollision {
             ahead: DEFAULT_AHEAD,
             neighbours,
             pairs: Vec::new(),
+            pair_triangles: Vec::new(),
+            prev_normals: Vec::new(),
             reach: Vec::new(),
             reach_lo: Vec::new(),
             reach_hi: Vec::new(),
@@ -181,26 +188,46 @@ impl SelfCollision {
                 self.pairs.push((q, f));
             }
         }
+        self.pair_triangles.clear();
+        self.pair_triangles
+            .extend(self.pairs.iter().map(|&(_, f)| f));
+        self.pair_triangles.sort_unstable();
+        self.pair_triangles.dedup();
     }
 
     /// Projects the candidate pairs apart; returns how many were in contact.
     pub fn project(
-        &self,
+        &mut self,
         triangles: &[[usize; 3]],
         inv_mass: &[f64],
         p: &mut [Vector3<f64>],
         x_prev: &[Vector3<f64>],
     ) -> usize {
-        project_pairs(self.thickness, &self.pairs, triangles, inv_mass, p, x_prev)
+        self.prev_normals.resize(triangles.len(), Vector3::zeros());
+        for &f in &self.pair_triangles {
+            let [a, b, c] = triangles[f as usize];
+            self.prev_normals[f as usize] = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
+        }
+        project_pairs(
+            self.thickness,
+            &self.pairs,
+            triangles,
+            &self.prev_normals,
+            inv_mass,
+            p,
+            x_prev,
+        )
     }
 }
 
 avx2_dispatch! {
-    /// Projects `pairs` at least `thickness` apart; returns how many were in contact.
+    /// Projects `pairs` at least `thickness` apart (`prev_normals[f]`: triangle `f`'s normal at
+    /// `x_prev`); returns how many were in contact.
     fn project_pairs(
         thickness: f64,
         pairs: &[(u32, u32)],
         triangles: &[[usize; 3]],
+        prev_normals: &[Vector3<f64>],
         inv_mass: &[f64],
         p: &mut [Vector3<f64>],
         x_prev: &[Vector3<f64>],
@@ -216,8 +243,7 @@ avx2_dispatch! {
                 continue;
             }
             let n = cross / len;
-            let prev_n = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
-            let prev_side = (x_prev[q] - x_prev[a]).dot(&prev_n);
+            let prev_side = (x_prev[q] - x_prev[a]).dot(&prev_normals[f as usize]);
             let sign = if prev_side >= 0.0 { 1.0 } else { -1.0 };
             // The distance from the triangle's plane, as `s` below up to rounding: most pairs
             // are clearly farther than a thickness on their side and need no projection.

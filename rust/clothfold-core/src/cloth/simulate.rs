@@ -456,7 +456,7 @@ pub fn simulate(cloth: &Cloth, scene: &Scene, grasps: &[Grasp], o: &Options) -> 
             let table = scene.table;
             let w = &inv_mass;
             let mut collide = |p: &mut [Vector3<f64>], x_prev: &[Vector3<f64>]| {
-                if let Some(sc) = &self_collision {
+                if let Some(sc) = &mut self_collision {
                     s_count = sc.project(&mesh.triangles, w, p, x_prev);
                 }
                 c_count = obstacles.project(radius, w, p, x_prev);

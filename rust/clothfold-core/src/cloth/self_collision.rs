@@ -27,9 +27,7 @@ pub struct SelfCollision {
     pairs: Vec<(u32, u32)>,
     /// The distinct triangles of `pairs`, ascending.
     pair_triangles: Vec<u32>,
-    /// Each triangle of `pair_triangles`: its normal (unnormalised) at the substep's start
-    /// positions, set by [`SelfCollision::project`] (the other entries are stale).
-    prev_normals: Vec<Vector3<f64>>,
+    planes: PlaneCache,
     /// Every pair whose reach boxes overlapped at the last full search, in pair order.
     reach: Vec<(u32, u32)>,
     /// The particles' reach boxes at the last full search.
@@ -82,7 +80,7 @@ impl SelfCollision {
             neighbours,
             pairs: Vec::new(),
             pair_triangles: Vec::new(),
-            prev_normals: Vec::new(),
+            planes: PlaneCache::default(),
             reach: Vec::new(),
             reach_lo: Vec::new(),
             reach_hi: Vec::new(),
@@ -203,16 +201,13 @@ impl SelfCollision {
         p: &mut [Vector3<f64>],
         x_prev: &[Vector3<f64>],
     ) -> usize {
-        self.prev_normals.resize(triangles.len(), Vector3::zeros());
-        for &f in &self.pair_triangles {
-            let [a, b, c] = triangles[f as usize];
-            self.prev_normals[f as usize] = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
-        }
+        self.planes
+            .start(p.len(), triangles, &self.pair_triangles, x_prev);
         project_pairs(
             self.thickness,
             &self.pairs,
             triangles,
-            &self.prev_normals,
+            &mut self.planes,
             inv_mass,
             p,
             x_prev,
@@ -221,13 +216,13 @@ impl SelfCollision {
 }
 
 avx2_dispatch! {
-    /// Projects `pairs` at least `thickness` apart (`prev_normals[f]`: triangle `f`'s normal at
-    /// `x_prev`); returns how many were in contact.
+    /// Projects `pairs` at least `thickness` apart (`planes`: started for this substep); returns
+    /// how many were in contact.
     fn project_pairs(
         thickness: f64,
         pairs: &[(u32, u32)],
         triangles: &[[usize; 3]],
-        prev_normals: &[Vector3<f64>],
+        planes: &mut PlaneCache,
         inv_mass: &[f64],
         p: &mut [Vector3<f64>],
         x_prev: &[Vector3<f64>],
@@ -237,20 +232,19 @@ avx2_dispatch! {
             let q = q as usize;
             let t = triangles[f as usize];
             let (a, b, c) = (t[0], t[1], t[2]);
-            let cross = (p[b] - p[a]).cross(&(p[c] - p[a]));
-            let len = cross.norm();
-            if len == 0.0 {
+            let plane = planes.get(f as usize, t, p);
+            if plane.degenerate {
                 continue;
             }
-            let n = cross / len;
-            let prev_side = (x_prev[q] - x_prev[a]).dot(&prev_normals[f as usize]);
+            let n = plane.n;
+            let prev_side = (x_prev[q] - x_prev[a]).dot(&planes.prev[f as usize]);
             let sign = if prev_side >= 0.0 { 1.0 } else { -1.0 };
             // The distance from the triangle's plane, as `s` below up to rounding: most pairs
             // are clearly farther than a thickness on their side and need no projection.
             if (p[q] - p[a]).dot(&n) * sign >= thickness * (1.0 + CLEARLY) {
                 continue;
             }
-            let Some(bary) = barycentric(&p[q], &p[a], &p[b], &p[c]) else {
+            let Some(bary) = plane.barycentric(&p[q], &p[a]) else {
                 continue;
             };
             if bary.iter().any(|&w| !(-0.05..=1.05).contains(&w)) {
@@ -275,6 +269,7 @@ avx2_dispatch! {
             for k in 0..3 {
                 p[t[k]] -= dir * (lambda * ws[k] * bary[k]);
             }
+            planes.moved(&[q, a, b, c]);
         }
         contacts
     }
@@ -373,6 +368,129 @@ avx2_dispatch! {
     }
 }
 
+/// What the projection needs of a triangle `(a, b, c)` at the current positions, whatever the
+/// particle: its unit normal and the parts of the barycentric coordinates that depend on the
+/// triangle alone.
+#[derive(Debug, Clone, Copy, Default)]
+struct Plane {
+    /// The cross product of the edges is zero (no normal).
+    degenerate: bool,
+    n: Vector3<f64>,
+    e0: Vector3<f64>,
+    e1: Vector3<f64>,
+    d00: f64,
+    d01: f64,
+    d11: f64,
+    det: f64,
+}
+
+impl Plane {
+    #[inline(always)]
+    fn new(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>) -> Plane {
+        let (e0, e1) = (b - a, c - a);
+        let cross = e0.cross(&e1);
+        let len = cross.norm();
+        let (d00, d01, d11) = (e0.dot(&e0), e0.dot(&e1), e1.dot(&e1));
+        Plane {
+            degenerate: len == 0.0,
+            n: cross / len,
+            e0,
+            e1,
+            d00,
+            d01,
+            d11,
+            det: d00 * d11 - d01 * d01,
+        }
+    }
+
+    /// Barycentric coordinates of the projection of `q` onto the plane (`a`: the first vertex).
+    #[inline(always)]
+    fn barycentric(&self, q: &Vector3<f64>, a: &Vector3<f64>) -> Option<[f64; 3]> {
+        let d = q - a;
+        let (d20, d21) = (d.dot(&self.e0), d.dot(&self.e1));
+        if self.det <= 0.0 {
+            return None;
+        }
+        let v = (self.d11 * d20 - self.d01 * d21) / self.det;
+        let w = (self.d00 * d21 - self.d01 * d20) / self.det;
+        Some([1.0 - v - w, v, w])
+    }
+}
+
+/// Each triangle's [`Plane`], computed at most once per substep and again only after a contact
+/// has moved one of its vertices, so that the many pairs sharing a triangle share its work.
+#[derive(Default)]
+struct PlaneCache {
+    /// Each triangle of the pair list: its normal (unnormalised) at the substep's start positions
+    /// (the other entries are stale).
+    prev: Vec<Vector3<f64>>,
+    planes: Vec<Plane>,
+    /// A triangle's plane is current when its stamp is `epoch`.
+    stamp: Vec<u32>,
+    epoch: u32,
+    /// The triangles around each particle: `around[start[v]..start[v + 1]]`.
+    start: Vec<usize>,
+    around: Vec<u32>,
+}
+
+impl PlaneCache {
+    /// Starts a substep (every plane stale) for `n` particles and `triangles`, with the normals
+    /// of the triangles `used` at the substep's start positions `x_prev`.
+    fn start(&mut self, n: usize, triangles: &[[usize; 3]], used: &[u32], x_prev: &[Vector3<f64>]) {
+        if self.planes.len() != triangles.len() || self.start.len() != n + 1 {
+            self.prev = vec![Vector3::zeros(); triangles.len()];
+            self.planes = vec![Plane::default(); triangles.len()];
+            self.stamp = vec![0; triangles.len()];
+            self.epoch = 0;
+            self.start = vec![0; n + 1];
+            for t in triangles {
+                for &v in t {
+                    self.start[v + 1] += 1;
+                }
+            }
+            for v in 0..n {
+                self.start[v + 1] += self.start[v];
+            }
+            let mut fill = self.start.clone();
+            self.around = vec![0; self.start[n]];
+            for (f, t) in triangles.iter().enumerate() {
+                for &v in t {
+                    self.around[fill[v]] = f as u32;
+                    fill[v] += 1;
+                }
+            }
+        }
+        if self.epoch == u32::MAX {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.epoch = 0;
+        }
+        self.epoch += 1;
+        for &f in used {
+            let [a, b, c] = triangles[f as usize];
+            self.prev[f as usize] = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
+        }
+    }
+
+    /// Triangle `f`'s (`t`) plane at positions `p`.
+    #[inline(always)]
+    fn get(&mut self, f: usize, t: [usize; 3], p: &[Vector3<f64>]) -> Plane {
+        if self.stamp[f] != self.epoch {
+            self.planes[f] = Plane::new(&p[t[0]], &p[t[1]], &p[t[2]]);
+            self.stamp[f] = self.epoch;
+        }
+        self.planes[f]
+    }
+
+    /// Marks stale the planes of every triangle around the `moved` particles.
+    fn moved(&mut self, moved: &[usize]) {
+        for &v in moved {
+            for &f in &self.around[self.start[v]..self.start[v + 1]] {
+                self.stamp[f as usize] = self.epoch.wrapping_sub(1);
+            }
+        }
+    }
+}
+
 /// Barycentric coordinates of the projection of `q` onto the plane of triangle `(a, b, c)`.
 #[inline]
 pub fn barycentric(
@@ -381,16 +499,7 @@ pub fn barycentric(
     b: &Vector3<f64>,
     c: &Vector3<f64>,
 ) -> Option<[f64; 3]> {
-    let (e0, e1, d) = (b - a, c - a, q - a);
-    let (d00, d01, d11) = (e0.dot(&e0), e0.dot(&e1), e1.dot(&e1));
-    let (d20, d21) = (d.dot(&e0), d.dot(&e1));
-    let det = d00 * d11 - d01 * d01;
-    if det <= 0.0 {
-        return None;
-    }
-    let v = (d11 * d20 - d01 * d21) / det;
-    let w = (d00 * d21 - d01 * d20) / det;
-    Some([1.0 - v - w, v, w])
+    Plane::new(a, b, c).barycentric(q, a)
 }
 
 #[cfg(test)]
@@ -413,6 +522,129 @@ mod tests {
         let inv = [0.0, 0.0, 0.0, 1.0];
         assert_eq!(sc.project(&tris, &inv, &mut p, &x_prev), 1);
         assert!((p[3].z - 0.003).abs() < 1e-12);
+    }
+
+    /// The projection as written before the plane cache: every pair computes its triangle's
+    /// normal and barycentric frame from the current positions.
+    fn project_uncached(
+        thickness: f64,
+        pairs: &[(u32, u32)],
+        triangles: &[[usize; 3]],
+        inv_mass: &[f64],
+        p: &mut [Vector3<f64>],
+        x_prev: &[Vector3<f64>],
+    ) -> usize {
+        let mut contacts = 0;
+        for &(q, f) in pairs {
+            let q = q as usize;
+            let t = triangles[f as usize];
+            let (a, b, c) = (t[0], t[1], t[2]);
+            let cross = (p[b] - p[a]).cross(&(p[c] - p[a]));
+            let len = cross.norm();
+            if len == 0.0 {
+                continue;
+            }
+            let n = cross / len;
+            let prev_n = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
+            let sign = if (x_prev[q] - x_prev[a]).dot(&prev_n) >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
+            let Some(bary) = barycentric(&p[q], &p[a], &p[b], &p[c]) else {
+                continue;
+            };
+            if bary.iter().any(|&w| !(-0.05..=1.05).contains(&w)) {
+                continue;
+            }
+            let s = (p[q] - (p[a] * bary[0] + p[b] * bary[1] + p[c] * bary[2])).dot(&n) * sign;
+            if s >= thickness {
+                continue;
+            }
+            let ws = [inv_mass[a], inv_mass[b], inv_mass[c]];
+            let denom = inv_mass[q]
+                + ws[0] * bary[0] * bary[0]
+                + ws[1] * bary[1] * bary[1]
+                + ws[2] * bary[2] * bary[2];
+            if denom == 0.0 {
+                continue;
+            }
+            contacts += 1;
+            let lambda = (thickness - s) / denom;
+            let dir = n * sign;
+            p[q] += dir * (lambda * inv_mass[q]);
+            for k in 0..3 {
+                p[t[k]] -= dir * (lambda * ws[k] * bary[k]);
+            }
+        }
+        contacts
+    }
+
+    #[test]
+    fn the_projection_with_shared_triangle_work_gives_the_plain_projections_bits() {
+        use crate::cloth::mesh::{grid, Mesh, Plane as SheetPlane};
+        let mut seed: u64 = 0x5851_f42d_4c95_7f2d;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (nx, ny, thickness) = (12, 9, 0.01);
+        let (v, t) = grid(0.2, 0.15, nx, ny, [0.0; 3], SheetPlane::Xy).unwrap();
+        let mesh = Mesh::new(&v, &t, 0.2).unwrap();
+        let edges: Vec<(usize, usize)> = mesh.edges().iter().map(|(e, _)| (e[0], e[1])).collect();
+        let mut contacts = 0;
+        for _ in 0..20 {
+            // Folded in two along x = 0, the top layer less than a thickness above the bottom
+            // one, crumpled a little, some particles crossed through.
+            let x_prev: Vec<Vector3<f64>> = mesh
+                .rest
+                .iter()
+                .map(|r| {
+                    let top = r.x > 0.0;
+                    let z = if top { 0.004 } else { 0.0 };
+                    Vector3::new(-r.x.abs(), r.y, z)
+                        + Vector3::new(uniform(), uniform(), uniform()) * 0.002
+                })
+                .collect();
+            let p0: Vec<Vector3<f64>> = x_prev
+                .iter()
+                .map(|x| x + Vector3::new(uniform(), uniform(), uniform()) * 0.006)
+                .collect();
+            let mut inv: Vec<f64> = mesh.mass.iter().map(|m| 1.0 / m).collect();
+            inv[0] = 0.0;
+            let mut sc = SelfCollision::new(mesh.len(), &edges, thickness);
+            sc.find_pairs(
+                &x_prev,
+                &vec![Vector3::zeros(); mesh.len()],
+                &mesh.triangles,
+                1.0 / 120.0,
+                0.01,
+            );
+            assert!(sc.candidates() > 100);
+            let (mut a, mut b) = (p0.clone(), p0);
+            for _ in 0..3 {
+                let ca = sc.project(&mesh.triangles, &inv, &mut a, &x_prev);
+                let cb = project_uncached(
+                    thickness,
+                    sc.pairs(),
+                    &mesh.triangles,
+                    &inv,
+                    &mut b,
+                    &x_prev,
+                );
+                assert_eq!(ca, cb);
+                contacts += ca;
+            }
+            let bits = |x: &[Vector3<f64>]| -> Vec<u64> {
+                x.iter()
+                    .flat_map(|p| p.iter().map(|c| c.to_bits()))
+                    .collect()
+            };
+            assert_eq!(bits(&a), bits(&b));
+        }
+        assert!(contacts > 100, "the layers must touch: {contacts} contacts");
     }
 
     #[test]

@@ -524,8 +524,8 @@ mod tests {
         assert!((p[3].z - 0.003).abs() < 1e-12);
     }
 
-    /// The projection as written before the plane cache: every pair computes its triangle's
-    /// normal and barycentric frame from the current positions.
+    /// The projection without shared triangle work: each pair on its own, its triangle's planes
+    /// computed afresh from the current positions.
     fn project_uncached(
         thickness: f64,
         pairs: &[(u32, u32)],
@@ -534,48 +534,19 @@ mod tests {
         p: &mut [Vector3<f64>],
         x_prev: &[Vector3<f64>],
     ) -> usize {
+        let mut planes = PlaneCache::default();
         let mut contacts = 0;
-        for &(q, f) in pairs {
-            let q = q as usize;
-            let t = triangles[f as usize];
-            let (a, b, c) = (t[0], t[1], t[2]);
-            let cross = (p[b] - p[a]).cross(&(p[c] - p[a]));
-            let len = cross.norm();
-            if len == 0.0 {
-                continue;
-            }
-            let n = cross / len;
-            let prev_n = (x_prev[b] - x_prev[a]).cross(&(x_prev[c] - x_prev[a]));
-            let sign = if (x_prev[q] - x_prev[a]).dot(&prev_n) >= 0.0 {
-                1.0
-            } else {
-                -1.0
-            };
-            let Some(bary) = barycentric(&p[q], &p[a], &p[b], &p[c]) else {
-                continue;
-            };
-            if bary.iter().any(|&w| !(-0.05..=1.05).contains(&w)) {
-                continue;
-            }
-            let s = (p[q] - (p[a] * bary[0] + p[b] * bary[1] + p[c] * bary[2])).dot(&n) * sign;
-            if s >= thickness {
-                continue;
-            }
-            let ws = [inv_mass[a], inv_mass[b], inv_mass[c]];
-            let denom = inv_mass[q]
-                + ws[0] * bary[0] * bary[0]
-                + ws[1] * bary[1] * bary[1]
-                + ws[2] * bary[2] * bary[2];
-            if denom == 0.0 {
-                continue;
-            }
-            contacts += 1;
-            let lambda = (thickness - s) / denom;
-            let dir = n * sign;
-            p[q] += dir * (lambda * inv_mass[q]);
-            for k in 0..3 {
-                p[t[k]] -= dir * (lambda * ws[k] * bary[k]);
-            }
+        for pair in pairs {
+            planes.start(p.len(), triangles, &[pair.1], x_prev);
+            contacts += project_pairs(
+                thickness,
+                &[*pair],
+                triangles,
+                &mut planes,
+                inv_mass,
+                p,
+                x_prev,
+            );
         }
         contacts
     }

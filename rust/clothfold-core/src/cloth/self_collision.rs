@@ -6,7 +6,10 @@
 //! the particle was on at the start of the substep (so a layer that would cross within a
 //! substep is pushed back). A particle never collides with its own triangles or with triangles
 //! that touch its mesh neighbours up to two edges away (folds that tight are beyond the
-//! bending springs anyway, and on a flat sheet those pairs would only cost time).
+//! bending springs anyway, and on a flat sheet those pairs would only cost time). A triangle's
+//! normals and barycentric frame are computed once per substep for all its pairs, and again only
+//! after a contact has moved one of its vertices, so the pairs see exactly what they would see
+//! computing them each on its own.
 
 use nalgebra::Vector3;
 

@@ -270,13 +270,7 @@ mod tests {
     /// does not act): the Jacobian against central differences of the force.
     #[test]
     fn stiffness_matches_finite_differences_of_the_force() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut uniform = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::cloth::test_rng::uniform(0x9e37_79b9_7f4a_7c15);
         for _ in 0..20 {
             let n = 6;
             let x: Vec<Vector3<f64>> = (0..n)

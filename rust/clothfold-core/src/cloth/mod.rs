@@ -19,6 +19,8 @@ mod simd;
 pub mod simulate;
 pub mod springs;
 pub mod symplectic;
+#[cfg(test)]
+mod test_rng;
 pub mod triangle_tree;
 pub mod xpbd;
 

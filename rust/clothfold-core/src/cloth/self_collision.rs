@@ -508,6 +508,7 @@ pub fn barycentric(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cloth::test_rng;
 
     #[test]
     fn a_particle_is_held_a_thickness_above_a_triangle_it_falls_onto() {
@@ -557,13 +558,7 @@ mod tests {
     #[test]
     fn the_projection_with_shared_triangle_work_gives_the_plain_projections_bits() {
         use crate::cloth::mesh::{grid, Mesh, Plane as SheetPlane};
-        let mut seed: u64 = 0x5851_f42d_4c95_7f2d;
-        let mut uniform = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = test_rng::uniform(0x5851_f42d_4c95_7f2d);
         let (nx, ny, thickness) = (12, 9, 0.01);
         let (v, t) = grid(0.2, 0.15, nx, ny, [0.0; 3], SheetPlane::Xy).unwrap();
         let mesh = Mesh::new(&v, &t, 0.2).unwrap();
@@ -579,12 +574,14 @@ mod tests {
                     let top = r.x > 0.0;
                     let z = if top { 0.004 } else { 0.0 };
                     Vector3::new(-r.x.abs(), r.y, z)
-                        + Vector3::new(uniform(), uniform(), uniform()) * 0.002
+                        + Vector3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5) * 0.002
                 })
                 .collect();
             let p0: Vec<Vector3<f64>> = x_prev
                 .iter()
-                .map(|x| x + Vector3::new(uniform(), uniform(), uniform()) * 0.006)
+                .map(|x| {
+                    x + Vector3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5) * 0.006
+                })
                 .collect();
             let mut inv: Vec<f64> = mesh.mass.iter().map(|m| 1.0 / m).collect();
             inv[0] = 0.0;
@@ -699,13 +696,7 @@ mod tests {
     #[test]
     fn the_reused_pair_list_finds_every_pair_a_brute_force_search_finds() {
         use crate::cloth::mesh::{grid, Mesh, Plane};
-        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut uniform = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = test_rng::uniform(0x9e37_79b9_7f4a_7c15);
         let (nx, ny) = (9, 7);
         let (vtx, tri) = grid(0.4, 0.3, nx, ny, [0.0; 3], Plane::Xy).unwrap();
         let mesh = Mesh::new(&vtx, &tri, 0.2).unwrap();

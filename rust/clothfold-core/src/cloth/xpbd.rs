@@ -425,6 +425,7 @@ mod tests {
     use super::*;
     use crate::cloth::mesh::{grid, Mesh, Plane};
     use crate::cloth::springs::{grid_springs, Material};
+    use crate::cloth::test_rng::uniform;
 
     /// A grid sheet of `nx × ny` particles and its springs.
     fn sheet(nx: usize, ny: usize) -> (Mesh, Vec<Spring>) {
@@ -463,16 +464,6 @@ mod tests {
         }
     }
 
-    /// A xorshift generator of uniform numbers in [-0.5, 0.5).
-    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        }
-    }
-
     fn bits(x: &[Vector3<f64>]) -> Vec<u64> {
         x.iter()
             .flat_map(|p| p.iter().map(|c| c.to_bits()))
@@ -486,9 +477,8 @@ mod tests {
             let particles = 2 + trial % 17;
             let springs: Vec<Spring> = (0..3 * particles)
                 .map(|_| {
-                    let i = ((rand() + 0.5) * particles as f64) as usize;
-                    let j =
-                        (i + 1 + ((rand() + 0.5) * (particles - 1) as f64) as usize) % particles;
+                    let i = (rand() * particles as f64) as usize;
+                    let j = (i + 1 + (rand() * (particles - 1) as f64) as usize) % particles;
                     Spring {
                         i,
                         j,
@@ -548,7 +538,7 @@ mod tests {
             let x_prev = mesh.rest.clone();
             let mut start: Vec<Vector3<f64>> = x_prev
                 .iter()
-                .map(|p| p + Vector3::new(rand(), rand(), rand()) * 0.02)
+                .map(|p| p + Vector3::new(rand() - 0.5, rand() - 0.5, rand() - 0.5) * 0.02)
                 .collect();
             start[nx] = start[0];
             let (mut a, mut b, mut k) = (start.clone(), start.clone(), start);

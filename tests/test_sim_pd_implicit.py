@@ -1,6 +1,7 @@
 """The implicit integrators, projective dynamics (``integrator="pd"``) and implicit Euler with
 conjugate gradients (``integrator="implicit"``), against the same physics as the others (the
-hanging chain's frequency is tested for every integrator in ``test_sim_physics.py``)."""
+hanging chain's frequency and bit-identical batching are tested for every integrator in
+``test_sim_physics.py``)."""
 
 from __future__ import annotations
 
@@ -129,28 +130,6 @@ def test_folded_cloth_keeps_its_layers_apart(integrator: str) -> None:
         assert over.sum() > 20
         d = np.linalg.norm(x[over, None, :2] - x[None, bottom, :2], axis=2)
         assert (x[over, 2] - x[bottom][np.argmin(d, axis=1), 2]).min() >= h / 2
-
-
-@pytest.mark.parametrize("integrator", METHODS)
-def test_bit_identical_alone_or_batched(integrator: str) -> None:
-    cloth = Cloth.grid(0.5, 0.5, 10, 10, mass=0.05, origin=(0, 0, 0.3))
-    path = np.linspace(cloth.positions[[0, 9]], cloth.positions[[0, 9]] + [0.2, 0, 0.1], 60)
-    run = {
-        "cloth": cloth,
-        "scene": Scene(table=Table(), air=Air(velocity=(0.5, 0, 0)), self_collision=True),
-        "grasps": [Grasp([0, 9], path, release=0.4)],
-        "duration": 0.5,
-        "integrator": integrator,
-        "record": ("markers", "positions"),
-    }
-    alone = simulate(**run)  # type: ignore[arg-type]
-    batch = simulate_many([{**run, "duration": 0.2}, run, run])
-    for r in (batch[1], batch[2]):
-        assert np.array_equal(r.markers, alone.markers)
-        assert r.positions is not None and alone.positions is not None
-        assert np.array_equal(r.positions, alone.positions)
-        assert np.array_equal(r.final.velocities, alone.final.velocities)
-        assert r.stats.cg_iterations == alone.stats.cg_iterations
 
 
 @pytest.mark.parametrize("iterations", [0, -1, 1.5, True])

@@ -236,17 +236,24 @@ def test_self_collision_is_what_keeps_the_layers_apart() -> None:
     assert np.median(np.abs(x[over, 2] - 0.002)) < 1e-3  # both layers on the table: interpenetrating
 
 
-def test_same_inputs_give_bit_identical_results_alone_or_batched() -> None:
+@pytest.mark.parametrize(
+    "integrator,duration,release",
+    [("xpbd", 1.0, 0.8), ("pd", 0.5, 0.4), ("implicit", 0.5, 0.4)],
+)
+def test_same_inputs_give_bit_identical_results_alone_or_batched(
+    integrator: str, duration: float, release: float
+) -> None:
     cloth = Cloth.grid(0.5, 0.5, 10, 10, mass=0.05, origin=(0, 0, 0.3))
     path = np.linspace(cloth.positions[[0, 9]], cloth.positions[[0, 9]] + [0.2, 0, 0.1], 60)
     run = {
         "cloth": cloth,
         "scene": Scene(table=Table(), air=Air(velocity=(0.5, 0, 0)), self_collision=True),
-        "grasps": [Grasp([0, 9], path, release=0.8)],
-        "duration": 1.0,
+        "grasps": [Grasp([0, 9], path, release=release)],
+        "duration": duration,
+        "integrator": integrator,
         "record": ("markers", "positions"),
     }
-    other = {**run, "duration": 0.5}
+    other = {**run, "duration": duration / 2}
     alone = simulate(**run)  # type: ignore[arg-type]
     again = simulate(**run)  # type: ignore[arg-type]
     batch = simulate_many([other, run, other, run])
@@ -255,3 +262,4 @@ def test_same_inputs_give_bit_identical_results_alone_or_batched() -> None:
         assert r.positions is not None and alone.positions is not None
         assert np.array_equal(r.positions, alone.positions)
         assert np.array_equal(r.final.velocities, alone.final.velocities)
+        assert r.stats.cg_iterations == alone.stats.cg_iterations

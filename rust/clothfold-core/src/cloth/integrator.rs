@@ -67,8 +67,8 @@ pub struct Substep<'a> {
 /// obstacles and other layers, given the positions at the start of the substep (second).
 pub type Collide<'a> = dyn FnMut(&mut [Vector3<f64>], &[Vector3<f64>]) + 'a;
 
-/// The end of a substep of the methods that predict positions (projective dynamics, implicit
-/// Euler): `collide` projects the predicted positions `scratch.p` out of the table, obstacles and
+/// The end of a substep of the methods that predict positions (XPBD, projective dynamics,
+/// implicit Euler): `collide` projects the predicted positions `scratch.p` out of the table, obstacles and
 /// other layers (with friction), then `v = (p − x_prev) / h` and `x = p`.
 pub fn finish(h: f64, state: &mut State, scratch: &mut Scratch, collide: &mut Collide<'_>) {
     let p = &mut scratch.p;

@@ -12,7 +12,7 @@
 use nalgebra::Vector3;
 
 use crate::cloth::attachments::{project_tethers, Tether};
-use crate::cloth::integrator::{Collide, State, Substep};
+use crate::cloth::integrator::{finish, Collide, State, Substep};
 use crate::cloth::springs::Spring;
 
 /// Springs projected together: the width of a vector of four `f64`.
@@ -404,20 +404,13 @@ pub fn step(
     scratch: &mut Scratch,
     collide: &mut Collide<'_>,
 ) {
-    let h = sub.h;
     predict(sub, state, scratch);
     for &(i, target) in sub.targets {
         scratch.p[i] = target;
     }
-    let (p, x_prev) = (&mut scratch.p, &scratch.x_prev);
-    sweep(constraints, sub.inv_mass, p, x_prev);
-    project_tethers(tethers, p);
-    collide(p, x_prev);
-    let inv_h = 1.0 / h;
-    for i in 0..state.x.len() {
-        state.v[i] = (p[i] - x_prev[i]) * inv_h;
-        state.x[i] = p[i];
-    }
+    sweep(constraints, sub.inv_mass, &mut scratch.p, &scratch.x_prev);
+    project_tethers(tethers, &mut scratch.p);
+    finish(sub.h, state, scratch, collide);
 }
 
 #[cfg(test)]

@@ -123,20 +123,11 @@ def _spec(
         raise InvalidArgumentError(f"substeps: must be an int >= 1, got {substeps!r}", "substeps")
     if isinstance(iterations, bool) or not isinstance(iterations, int | np.integer) or iterations < 1:
         raise InvalidArgumentError(f"iterations: must be an int >= 1, got {iterations!r}", "iterations")
-    if (
-        isinstance(cg_max_iterations, bool)
-        or not isinstance(cg_max_iterations, int | np.integer)
-        or not 1 <= cg_max_iterations <= 100_000
-    ):
-        raise InvalidArgumentError(
-            f"cg_max_iterations: must be an int in 1..100000, got {cg_max_iterations!r}", "cg_max_iterations"
-        )
-    if (
-        isinstance(cg_tolerance, bool)
-        or not isinstance(cg_tolerance, int | float | np.floating)
-        or not 0.0 < cg_tolerance < 1.0
-    ):
-        raise InvalidArgumentError(f"cg_tolerance: must be a number in (0, 1), got {cg_tolerance!r}", "cg_tolerance")
+    # Types here; the ranges are checked once, by the core (cg::Settings::validate).
+    if isinstance(cg_max_iterations, bool) or not isinstance(cg_max_iterations, int | np.integer):
+        raise InvalidArgumentError(f"cg_max_iterations: must be an int, got {cg_max_iterations!r}", "cg_max_iterations")
+    if isinstance(cg_tolerance, bool) or not isinstance(cg_tolerance, int | float | np.floating):
+        raise InvalidArgumentError(f"cg_tolerance: must be a number, got {cg_tolerance!r}", "cg_tolerance")
     options: dict[str, Any] = {
         "iterations": int(iterations),
         "cg_tolerance": float(cg_tolerance),

@@ -212,28 +212,27 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sizes", type=int, nargs="+", default=[16, 32, 64])
     args = parser.parse_args()
-    steps, explicit = STEPS, EXPLICIT
     rows = []
     implicit: list[tuple[int, Found | None, Found | None, Found | None]] = []
     last: dict[str, Found | None] = {"xpbd": None, "pd": None, "numpy": None, "bullet": None}
     for n in sorted(args.sizes):
-        ours = fewest_substeps(run_ours, n, from_previous(steps, last["xpbd"]), DURATION)
-        pd = fewest_substeps(run_pd, n, from_previous(steps, last["pd"]), DURATION) if n <= 64 else None
+        ours = fewest_substeps(run_ours, n, from_previous(STEPS, last["xpbd"]), DURATION)
+        pd = fewest_substeps(run_pd, n, from_previous(STEPS, last["pd"]), DURATION) if n <= 64 else None
         # The explicit peer needs hundreds of substeps beyond 16^2: it is timed over a shorter
         # run there (marked in the table), as is PyBullet, which is not run at 64^2 at all.
         peer_duration = {16: DURATION, 32: 1.0}.get(n, 0.1)
         numpy_peer = (
-            fewest_substeps(run_numpy, n, from_previous(explicit, last["numpy"]), peer_duration) if n <= 64 else None
+            fewest_substeps(run_numpy, n, from_previous(EXPLICIT, last["numpy"]), peer_duration) if n <= 64 else None
         )
         bullet = (
-            fewest_substeps(run_pybullet, n, from_previous(steps + [96, 128], last["bullet"]), peer_duration)
+            fewest_substeps(run_pybullet, n, from_previous(STEPS + [96, 128], last["bullet"]), peer_duration)
             if n <= 32
             else None
         )
         last = {"xpbd": ours, "pd": pd, "numpy": numpy_peer, "bullet": bullet}
         rows.append((n, ours, pd, numpy_peer, bullet, peer_duration))
         previous = implicit[-1][1] if implicit else None
-        found = fewest_substeps(run_implicit, n, from_previous(steps, previous), DURATION) if n <= 64 else None
+        found = fewest_substeps(run_implicit, n, from_previous(STEPS, previous), DURATION) if n <= 64 else None
         implicit.append((n, found, ours, pd))
         print(f"  measured {n}^2", flush=True)
     head = "s/s  substeps strain  ratio"

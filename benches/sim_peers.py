@@ -52,7 +52,6 @@ import numpy as np
 import sim_bench as bench
 
 Result = tuple[float, float, float]
-STEPS, EXPLICIT = bench.STEPS, bench.EXPLICIT
 
 # Our HAND_TOWEL (clothfold.sim.materials) in the peers' continuum units.
 STRETCH, BENDING, DAMPING_TIME = 4000.0, 3e-5, 2e-4
@@ -228,9 +227,9 @@ def run_vbd(n: int, substeps: int, duration: float) -> Result:
 
 PEERS: dict[str, tuple[str, Callable[[int, int, float], Result], list[int], int, Callable[[int], float]]] = {
     # name: (import needed, run, substep candidates, largest size run, simulated time at a size)
-    "mujoco flexcomp": ("mujoco", run_mujoco, STEPS, 64, full_duration),
-    "newton semi-implicit": ("newton", run_semi_implicit, EXPLICIT, 64, peer_duration),
-    "newton vbd (10 it)": ("newton", run_vbd, STEPS, 64, peer_duration),
+    "mujoco flexcomp": ("mujoco", run_mujoco, bench.STEPS, 64, full_duration),
+    "newton semi-implicit": ("newton", run_semi_implicit, bench.EXPLICIT, 64, peer_duration),
+    "newton vbd (10 it)": ("newton", run_vbd, bench.STEPS, 64, peer_duration),
 }
 
 
@@ -262,9 +261,8 @@ def main(sizes: list[int] | None = None) -> None:
     rows = []
     last: dict[str, bench.Found | None] = {"xpbd": None} | dict.fromkeys(PEERS)
     for n in sorted(sizes):
-        found = {
-            "xpbd": bench.fewest_substeps(bench.run_ours, n, bench.from_previous(STEPS, last["xpbd"]), bench.DURATION)
-        }
+        xpbd_steps = bench.from_previous(bench.STEPS, last["xpbd"])
+        found = {"xpbd": bench.fewest_substeps(bench.run_ours, n, xpbd_steps, bench.DURATION)}
         for name, (_, run, candidates, largest, duration) in PEERS.items():
             run_it = versions[name] is not None and n <= largest
             found[name] = (

@@ -14,7 +14,7 @@
 use nalgebra::Vector3;
 
 use crate::cloth::simd::avx2_dispatch;
-use crate::cloth::triangle_tree::{overlap, TriangleTree};
+use crate::cloth::triangle_tree::{overlap, triangle_boxes, TriangleTree};
 
 /// Candidate pairs and the exclusion data of self-collision.
 pub struct SelfCollision {
@@ -161,10 +161,12 @@ impl SelfCollision {
                 self.reach_lo.push(l.inf(&(l + d)).add_scalar(-grow));
                 self.reach_hi.push(h.sup(&(h + d)).add_scalar(grow));
             }
+            let reach = (&self.reach_lo[..], &self.reach_hi[..]);
+            triangle_boxes(triangles, reach, &mut s.tri_lo, &mut s.tri_hi);
             let tree = self
                 .tree
                 .get_or_insert_with(|| TriangleTree::new(x, triangles));
-            tree.refit(triangles, &self.reach_lo, &self.reach_hi);
+            tree.refit(&s.tri_lo, &s.tri_hi);
             search(
                 tree,
                 &self.neighbours,
@@ -176,12 +178,7 @@ impl SelfCollision {
             self.searches += 1;
         }
         let s = &mut self.scratch;
-        s.tri_lo.clear();
-        s.tri_hi.clear();
-        for t in triangles {
-            s.tri_lo.push(s.lo[t[0]].inf(&s.lo[t[1]]).inf(&s.lo[t[2]]));
-            s.tri_hi.push(s.hi[t[0]].sup(&s.hi[t[1]]).sup(&s.hi[t[2]]));
-        }
+        triangle_boxes(triangles, (&s.lo, &s.hi), &mut s.tri_lo, &mut s.tri_hi);
         self.pairs.clear();
         for &(q, f) in &self.reach {
             let (qi, fi) = (q as usize, f as usize);
@@ -321,8 +318,9 @@ fn relative_boxes(
 
 avx2_dispatch! {
     /// Every pair `(particle q, triangle f)` whose box `lo[q]..hi[q]` (`boxes`) overlaps the
-    /// triangle's (the union of its vertices' boxes, to which `tree` is refitted) with `q` not
-    /// touching `f` nor any of its `neighbours`, by particle then triangle.
+    /// triangle's (`s.tri_lo[f]..s.tri_hi[f]`, the union of its vertices' boxes, to which `tree`
+    /// is refitted) with `q` not touching `f` nor any of its `neighbours`, by particle then
+    /// triangle.
     fn search(
         tree: &TriangleTree,
         neighbours: &[Vec<u32>],
@@ -341,12 +339,6 @@ avx2_dispatch! {
             ..
         } = s;
         let n = lo.len();
-        tri_lo.clear();
-        tri_hi.clear();
-        for t in triangles {
-            tri_lo.push(lo[t[0]].inf(&lo[t[1]]).inf(&lo[t[2]]));
-            tri_hi.push(hi[t[0]].sup(&hi[t[1]]).sup(&hi[t[2]]));
-        }
         out.clear();
         near.clear();
         near.resize(n, u32::MAX);

@@ -36,6 +36,22 @@ pub fn overlap(lo: &Vector3<f64>, hi: &Vector3<f64>, l: &Vector3<f64>, h: &Vecto
     (lo.x <= h.x) & (hi.x >= l.x) & (lo.y <= h.y) & (hi.y >= l.y) & (lo.z <= h.z) & (hi.z >= l.z)
 }
 
+/// Writes to `tri_lo`, `tri_hi` each triangle's box: the union of its vertices' boxes
+/// `lo[v]..hi[v]` (`boxes`).
+pub fn triangle_boxes(
+    triangles: &[[usize; 3]],
+    (lo, hi): (&[Vector3<f64>], &[Vector3<f64>]),
+    tri_lo: &mut Vec<Vector3<f64>>,
+    tri_hi: &mut Vec<Vector3<f64>>,
+) {
+    tri_lo.clear();
+    tri_hi.clear();
+    for t in triangles {
+        tri_lo.push(lo[t[0]].inf(&lo[t[1]]).inf(&lo[t[2]]));
+        tri_hi.push(hi[t[0]].sup(&hi[t[1]]).sup(&hi[t[2]]));
+    }
+}
+
 impl TriangleTree {
     /// Builds the tree of `triangles` at positions `x`: each node splits its triangles at the
     /// median of their centroids along the longest side of the centroids' box.
@@ -88,9 +104,8 @@ impl TriangleTree {
         TriangleTree { nodes, order }
     }
 
-    /// Sets every triangle's box to the union of its vertices' boxes `lo[v]..hi[v]` and every
-    /// node's to the union of its triangles'.
-    pub fn refit(&mut self, triangles: &[[usize; 3]], lo: &[Vector3<f64>], hi: &[Vector3<f64>]) {
+    /// Sets every node's box to the union of its triangles' boxes `lo[f]..hi[f]`.
+    pub fn refit(&mut self, lo: &[Vector3<f64>], hi: &[Vector3<f64>]) {
         for k in (0..self.nodes.len()).rev() {
             let node = self.nodes[k];
             let (l, h) = if node.count > 0 {
@@ -100,13 +115,7 @@ impl TriangleTree {
                         Vector3::repeat(f64::INFINITY),
                         Vector3::repeat(f64::NEG_INFINITY),
                     ),
-                    |(l, h), &f| {
-                        let t = triangles[f as usize];
-                        (
-                            l.inf(&lo[t[0]]).inf(&lo[t[1]]).inf(&lo[t[2]]),
-                            h.sup(&hi[t[0]]).sup(&hi[t[1]]).sup(&hi[t[2]]),
-                        )
-                    },
+                    |(l, h), &f| (l.inf(&lo[f as usize]), h.sup(&hi[f as usize])),
                 )
             } else {
                 let (a, b) = (
@@ -181,7 +190,9 @@ mod tests {
                     x.iter().zip(&r).map(|(p, &r)| p.add_scalar(-r)).collect();
                 let hi: Vec<Vector3<f64>> =
                     x.iter().zip(&r).map(|(p, &r)| p.add_scalar(r)).collect();
-                tree.refit(&mesh.triangles, &lo, &hi);
+                let (mut tl, mut th) = (Vec::new(), Vec::new());
+                triangle_boxes(&mesh.triangles, (&lo, &hi), &mut tl, &mut th);
+                tree.refit(&tl, &th);
                 for _ in 0..30 {
                     let c = Vector3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5) * 0.5;
                     let half = Vector3::new(uniform(), uniform(), uniform()) * 0.1;

@@ -60,10 +60,14 @@ pub struct Constraints {
     particles: usize,
 }
 
-/// The sweep order of `springs`: the permutation (`order[k]` is the spring swept `k`-th) and the
-/// level bounds (level `k` is `order[bounds[k]..bounds[k + 1]]`).
-fn schedule(springs: &[Spring]) -> (Vec<usize>, Vec<usize>) {
-    let particles = springs.iter().map(|s| s.i.max(s.j) + 1).max().unwrap_or(0);
+/// One more than the highest particle index of `springs`.
+fn particles(springs: &[Spring]) -> usize {
+    springs.iter().map(|s| s.i.max(s.j) + 1).max().unwrap_or(0)
+}
+
+/// The sweep order of `springs` on `particles` particles: the permutation (`order[k]` is the
+/// spring swept `k`-th) and the level bounds (level `k` is `order[bounds[k]..bounds[k + 1]]`).
+fn schedule(springs: &[Spring], particles: usize) -> (Vec<usize>, Vec<usize>) {
     // `next[p]`: the lowest level a later spring touching particle `p` may take.
     let mut next = vec![0usize; particles];
     let level: Vec<usize> = springs
@@ -104,7 +108,8 @@ fn inverse_denominator(damping: f64, wsum: f64, compliance: f64) -> f64 {
 impl Constraints {
     /// Prepares `springs` for step length `h`.
     pub fn new(springs: &[Spring], h: f64) -> Constraints {
-        let (order, bounds) = schedule(springs);
+        let particles = particles(springs);
+        let (order, bounds) = schedule(springs, particles);
         let record = |s: &Spring| Record {
             i: s.i as u32,
             j: s.j as u32,
@@ -119,7 +124,7 @@ impl Constraints {
             singles: Vec::new(),
             single_compliance: Vec::new(),
             levels: vec![(0, 0)],
-            particles: springs.iter().map(|s| s.i.max(s.j) + 1).max().unwrap_or(0),
+            particles,
         };
         for level in bounds.windows(2) {
             let mut chunks = order[level[0]..level[1]].chunks_exact(LANES);
@@ -482,7 +487,7 @@ mod tests {
                     }
                 })
                 .collect();
-            let (order, bounds) = schedule(&springs);
+            let (order, bounds) = schedule(&springs, particles);
             let mut sorted = order.clone();
             sorted.sort_unstable();
             assert_eq!(sorted, (0..springs.len()).collect::<Vec<_>>());
@@ -512,7 +517,7 @@ mod tests {
     #[test]
     fn the_grid_sweeps_in_four_n_plus_one_levels() {
         let (_, springs) = sheet(64, 64);
-        let (_, bounds) = schedule(&springs);
+        let (_, bounds) = schedule(&springs, 64 * 64);
         assert_eq!(bounds.len() - 1, 4 * 64 + 1);
     }
 

@@ -1,7 +1,7 @@
 """The implicit integrators, projective dynamics (``integrator="pd"``) and implicit Euler with
 conjugate gradients (``integrator="implicit"``), against the same physics as the others (the
-hanging chain's frequency and bit-identical batching are tested for every integrator in
-``test_sim_physics.py``)."""
+hanging chain's frequency, the fold's layers and bit-identical batching are tested for every
+integrator in ``test_sim_physics.py``)."""
 
 from __future__ import annotations
 
@@ -103,33 +103,6 @@ def test_dropped_cloth_comes_to_rest_on_the_table_and_grasps_hold(integrator: An
     assert r.positions is not None
     np.testing.assert_allclose(r.positions[1:61, 0], path[1:61, 0], atol=1e-12)
     assert r.positions[-1, 0, 2] < path[-1, 0, 2] - 0.05
-
-
-@pytest.mark.parametrize("integrator", METHODS)
-def test_folded_cloth_keeps_its_layers_apart(integrator: str) -> None:
-    """PD at 8 substeps x 40 iterations (at 8 x 10 its unconverged springs let layers through);
-    implicit Euler at 8 substeps and its default CG settings."""
-    nx, ny = 25, 7
-    cloth = Cloth.grid(1.0, 0.3, nx, ny, mass=0.06, origin=(0, 0, 0.002), markers=None)
-    h = cloth.material.thickness
-    edge = [nx - 1 + nx * j for j in range(ny)]
-    t = np.arange(0, 241) / 120
-    theta = np.clip(t / 2.0, 0, 1) * (np.pi - 0.04)
-    path = np.empty((len(t), ny, 3))
-    path[:, :, 0] = 0.5 * np.cos(theta)[:, None]
-    path[:, :, 1] = cloth.positions[edge, 1]
-    path[:, :, 2] = h / 2 + 0.5 * np.sin(theta)[:, None]
-    scene = Scene(table=Table(top=0.0, friction=0.6), self_collision=True)
-    how = settings(integrator, {"substeps": 8, "iterations": 40}, {"substeps": 8})
-    r = simulate(cloth, scene, [Grasp(edge, path, release=2.0)], duration=3.0, record=("positions",), **how)
-    assert r.positions is not None
-    top, bottom = cloth.positions[:, 0] > 0.05, cloth.positions[:, 0] < -0.05
-    for frame in range(240, len(r.times), 4):
-        x = r.positions[frame]
-        over = top & (x[:, 0] < -0.06) & (x[:, 0] > -0.46) & (np.abs(x[:, 1]) < 0.13)
-        assert over.sum() > 20
-        d = np.linalg.norm(x[over, None, :2] - x[None, bottom, :2], axis=2)
-        assert (x[over, 2] - x[bottom][np.argmin(d, axis=1), 2]).min() >= h / 2
 
 
 @pytest.mark.parametrize("iterations", [0, -1, 1.5, True])

@@ -189,21 +189,37 @@ def test_cloth_draped_over_a_moving_box_never_enters_it_and_is_carried() -> None
     assert abs(carried - 0.1) < 0.01
 
 
-def test_folded_cloth_keeps_its_layers_apart() -> None:
-    nx, ny, length, width = 25, 7, 1.0, 0.3
-    cloth = Cloth.grid(length, width, nx, ny, mass=0.06, origin=(0, 0, 0.002), markers=None)
+def fold_over(nx: int = 25, ny: int = 7) -> tuple[Cloth, list[int], np.ndarray]:
+    """A 1 x 0.3 m strip lying on the table, its x = +0.5 edge, and that edge's path folding it
+    over onto the other half in 2 s (a half circle, ending half a thickness above the table)."""
+    cloth = Cloth.grid(1.0, 0.3, nx, ny, mass=0.06, origin=(0, 0, 0.002), markers=None)
     h = cloth.material.thickness
     edge = [nx - 1 + nx * j for j in range(ny)]
     t = np.arange(0, 241) / 120
     theta = np.clip(t / 2.0, 0, 1) * (np.pi - 0.04)
-    start = cloth.positions[edge]
     path = np.empty((len(t), ny, 3))
     path[:, :, 0] = 0.5 * np.cos(theta)[:, None]
-    path[:, :, 1] = start[:, 1]
+    path[:, :, 1] = cloth.positions[edge, 1]
     path[:, :, 2] = h / 2 + 0.5 * np.sin(theta)[:, None]
+    return cloth, edge, path
+
+
+@pytest.mark.parametrize(
+    "how",
+    [
+        {"integrator": "xpbd"},
+        # PD at 8 substeps x 40 iterations (at 8 x 10 its unconverged springs let layers through)
+        {"integrator": "pd", "substeps": 8, "iterations": 40},
+        {"integrator": "implicit", "substeps": 8},  # its default CG settings
+    ],
+    ids=lambda how: how["integrator"],
+)
+def test_folded_cloth_keeps_its_layers_apart(how: dict[str, Any]) -> None:
+    cloth, edge, path = fold_over()
+    h = cloth.material.thickness
     fold = Grasp(particles=edge, path=path, release=2.0)
     scene = Scene(table=Table(top=0.0, friction=0.6), self_collision=True)
-    r = simulate(cloth, scene, [fold], duration=3.0, record=("positions",))
+    r = simulate(cloth, scene, [fold], duration=3.0, record=("positions",), **how)
     assert r.positions is not None
     top = cloth.positions[:, 0] > 0.05
     bottom = cloth.positions[:, 0] < -0.05
@@ -220,15 +236,7 @@ def test_folded_cloth_keeps_its_layers_apart() -> None:
 
 def test_self_collision_is_what_keeps_the_layers_apart() -> None:
     """The fold test's check fails without self-collision, so it can fail."""
-    nx, ny = 25, 7
-    cloth = Cloth.grid(1.0, 0.3, nx, ny, mass=0.06, origin=(0, 0, 0.002), markers=None)
-    edge = [nx - 1 + nx * j for j in range(ny)]
-    t = np.arange(0, 241) / 120
-    theta = np.clip(t / 2.0, 0, 1) * (np.pi - 0.04)
-    path = np.empty((len(t), ny, 3))
-    path[:, :, 0] = 0.5 * np.cos(theta)[:, None]
-    path[:, :, 1] = cloth.positions[edge, 1]
-    path[:, :, 2] = 0.002 + 0.5 * np.sin(theta)[:, None]
+    cloth, edge, path = fold_over()
     r = simulate(cloth, Scene(table=Table()), [Grasp(edge, path, release=2.0)], duration=3.0)
     x = r.final.positions
     over = (cloth.positions[:, 0] > 0.05) & (x[:, 0] < -0.06)

@@ -5,8 +5,7 @@
 //! position's bits, which changes with any change to the output.
 
 use clothfold_core::cloth::{
-    grid, grid_springs, simulate, Air, Cloth, Grasp, Integrator, Material, Mesh, Options, Plane,
-    Scene, Table,
+    grid, grid_springs, simulate, Air, Cloth, Grasp, Material, Mesh, Options, Plane, Scene, Table,
 };
 
 /// CPU time of this thread (s), from the scheduler's own accounting.
@@ -65,19 +64,9 @@ fn main() {
     };
     let options = Options {
         duration,
-        frame_rate: 120.0,
         substeps,
-        integrator: Integrator::Xpbd,
-        velocity_damping: 0.0,
-        long_range_attachments: true,
-        iterations: 10,
-        cg: Default::default(),
-        max_speed: 100.0,
-        markers: Vec::new(),
         record_positions: true,
-        record_velocities: false,
-        initial_positions: None,
-        initial_velocities: None,
+        ..Options::default()
     };
     let start = cpu_seconds();
     let out = simulate(&cloth, &scene, &grasps, &options).unwrap();

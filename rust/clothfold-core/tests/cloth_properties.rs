@@ -1,9 +1,9 @@
 //! Randomized properties of the cloth simulator's building blocks.
 
-use clothfold_core::cloth::contact::{friction_correction, table_contact};
+use clothfold_core::cloth::collision::contact::{friction_correction, table_contact};
 use clothfold_core::cloth::{
-    grid, grid_springs, simulate, Cloth, Grasp, Integrator, Material, Mesh, Options, Plane, Scene,
-    SpringKind, Table,
+    grid, grid_springs, simulate, Cloth, Grasp, Material, Mesh, Options, Plane, Scene, SpringKind,
+    Table,
 };
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -18,19 +18,9 @@ const TOWEL: Material = Material {
 fn options(duration: f64) -> Options {
     Options {
         duration,
-        frame_rate: 120.0,
         substeps: 4,
-        integrator: Integrator::Xpbd,
-        velocity_damping: 0.0,
-        long_range_attachments: true,
-        iterations: 10,
-        cg: Default::default(),
-        max_speed: 100.0,
-        markers: Vec::new(),
         record_positions: true,
-        record_velocities: false,
-        initial_positions: None,
-        initial_velocities: None,
+        ..Options::default()
     }
 }
 

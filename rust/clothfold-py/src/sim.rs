@@ -1,11 +1,12 @@
 //! Bindings of `clothfold_core::cloth`: a simulation is described by a dict of plain values and
 //! float64 / int64 arrays (built by `clothfold.sim`), converted here, run with the GIL released.
 
-use clothfold_core::cloth::cg::Settings as CgSettings;
+use clothfold_core::cloth::integrators::cg::Settings as CgSettings;
 use clothfold_core::cloth::{
     grid as core_grid, grid_springs, mesh_springs, simulate as core_simulate,
     simulate_many as core_many, Air, Cloth, Grasp, Integrator, Job, Marker, Material, Mesh,
-    Obstacle, Options, Plane, Scene, Shape, SimOutput, Table,
+    Obstacle, Options, Plane, ProjectiveDynamicsSettings, Scene, Shape, SimOutput, Table,
+    XpbdSettings,
 };
 use clothfold_core::Error;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
@@ -342,18 +343,8 @@ fn job(spec: &Bound<'_, PyAny>) -> PyResult<Job> {
         duration: real(&od, "duration")?,
         frame_rate: real(&od, "frame_rate")?,
         substeps: count("substeps", substeps)?,
-        integrator: Integrator::parse(&item(&od, "integrator")?.extract::<String>()?).py_err()?,
+        integrator: integrator(&od)?,
         velocity_damping: real(&od, "velocity_damping")?,
-        long_range_attachments: flag(&od, "long_range_attachments")?,
-        iterations: match od.get_item("iterations")? {
-            Some(v) if !v.is_none() => count(
-                "iterations",
-                v.extract::<i64>()
-                    .map_err(|_| to_py(Error::invalid("iterations", "must be an int")))?,
-            )?,
-            _ => 10,
-        },
-        cg: cg_settings(&od)?,
         max_speed: real(&od, "max_speed")?,
         markers,
         record_positions: flag(&od, "record_positions")?,
@@ -366,6 +357,35 @@ fn job(spec: &Bound<'_, PyAny>) -> PyResult<Job> {
         scene,
         grasps,
         options,
+    })
+}
+
+/// The method named by `integrator` with its settings: `long_range_attachments` (XPBD),
+/// `iterations` (projective dynamics, 10 when absent or None), the CG settings (implicit).
+fn integrator(od: &Bound<'_, PyDict>) -> PyResult<Integrator> {
+    let name = item(od, "integrator")?.extract::<String>()?;
+    Ok(match name.as_str() {
+        "xpbd" => Integrator::Xpbd(XpbdSettings {
+            long_range_attachments: flag(od, "long_range_attachments")?,
+        }),
+        "symplectic_euler" => Integrator::SymplecticEuler,
+        "pd" => Integrator::ProjectiveDynamics(ProjectiveDynamicsSettings {
+            iterations: match od.get_item("iterations")? {
+                Some(v) if !v.is_none() => count(
+                    "iterations",
+                    v.extract::<i64>()
+                        .map_err(|_| to_py(Error::invalid("iterations", "must be an int")))?,
+                )?,
+                _ => ProjectiveDynamicsSettings::default().iterations,
+            },
+        }),
+        "implicit" => Integrator::Implicit(cg_settings(od)?),
+        other => {
+            return Err(to_py(Error::invalid(
+                "integrator",
+                format!("must be 'xpbd', 'symplectic_euler', 'pd' or 'implicit', got {other:?}"),
+            )))
+        }
     })
 }
 

@@ -1,35 +1,26 @@
 //! The cloth simulator: a mass-spring sheet with air drag, table and obstacle contact with
 //! friction, self-collision, grasps and markers, stepped by XPBD (production), projective
 //! dynamics, implicit Euler with conjugate gradients, or symplectic Euler (reference).
+//!
+//! Grouped by role: the [`model`] (mesh, springs, attachments, air, grasps, markers), the
+//! [`integrators`] and their solvers, [`collision`] (table, obstacles, self-collision), and a
+//! [`simulation`] run that ties them together. The arrows point one way: `simulation` uses the
+//! other three, `integrators` uses `model`, and `model` and `collision` use neither.
 
-pub mod aero;
-pub mod attachments;
-pub mod cg;
-pub mod contact;
-pub mod envelope;
-pub mod grasp;
-pub mod implicit;
-pub mod integrator;
-pub mod markers;
-pub mod mesh;
-pub mod obstacles;
-pub mod pd;
-pub mod self_collision;
+pub mod collision;
+pub mod integrators;
+pub mod model;
 mod simd;
-pub mod simulate;
-pub mod springs;
-pub mod symplectic;
+pub mod simulation;
 #[cfg(test)]
 mod test_rng;
-pub mod triangle_tree;
-pub mod xpbd;
 
-pub use aero::Air;
-pub use contact::Table;
-pub use grasp::Grasp;
-pub use integrator::{Integrator, State};
-pub use markers::Marker;
-pub use mesh::{grid, Mesh, Plane};
-pub use obstacles::{Obstacle, Shape};
-pub use simulate::{simulate, simulate_many, Cloth, Job, Options, Scene, SimOutput, Stats};
-pub use springs::{grid_springs, mesh_springs, Material, Spring, SpringKind};
+pub use collision::contact::Table;
+pub use collision::obstacles::{Obstacle, Shape};
+pub use integrators::{Integrator, ProjectiveDynamicsSettings, State, XpbdSettings};
+pub use model::aero::Air;
+pub use model::grasp::Grasp;
+pub use model::markers::Marker;
+pub use model::mesh::{grid, Mesh, Plane};
+pub use model::springs::{grid_springs, mesh_springs, Material, Spring, SpringKind};
+pub use simulation::{simulate, simulate_many, Cloth, Job, Options, Scene, SimOutput, Stats};

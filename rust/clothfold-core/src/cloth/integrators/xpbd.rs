@@ -11,9 +11,13 @@
 
 use nalgebra::Vector3;
 
-use crate::cloth::attachments::{project_tethers, Tether};
-use crate::cloth::integrator::{finish, Collide, State, Substep};
-use crate::cloth::springs::Spring;
+use crate::cloth::integrators::method::XpbdSettings;
+use crate::cloth::integrators::substep::{finish, predict, Collide, Scratch, State, Substep};
+use crate::cloth::model::attachments::{
+    adjacency, project_tethers, straight_is_geodesic, tethers, Tether,
+};
+use crate::cloth::model::mesh::Mesh;
+use crate::cloth::model::springs::Spring;
 
 /// Springs projected together: the width of a vector of four `f64`.
 const LANES: usize = 4;
@@ -361,42 +365,6 @@ fn sweep(c: &Constraints, w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Vector3<f
     sweep_scalar(c, w, p, x_prev);
 }
 
-/// Scratch buffers reused across substeps.
-pub struct Scratch {
-    /// Predicted positions.
-    pub p: Vec<Vector3<f64>>,
-    /// Positions at the start of the substep.
-    pub x_prev: Vec<Vector3<f64>>,
-}
-
-impl Scratch {
-    /// Buffers for `n` particles.
-    pub fn new(n: usize) -> Scratch {
-        Scratch {
-            p: vec![Vector3::zeros(); n],
-            x_prev: vec![Vector3::zeros(); n],
-        }
-    }
-}
-
-/// The inertial prediction shared by the position-based integrators: keeps the substep's start
-/// positions in `scratch.x_prev` and writes `x + h·v'` to `scratch.p`, with `v'` the velocity after
-/// gravity, external forces and the velocity damping (held particles, of zero inverse mass, stay).
-pub fn predict(sub: &Substep<'_>, state: &State, scratch: &mut Scratch) {
-    let h = sub.h;
-    let keep = 1.0 - sub.velocity_damping * h;
-    for i in 0..state.x.len() {
-        let w = sub.inv_mass[i];
-        scratch.x_prev[i] = state.x[i];
-        if w > 0.0 {
-            let v = (state.v[i] + (sub.gravity + sub.external[i] * w) * h) * keep;
-            scratch.p[i] = state.x[i] + v * h;
-        } else {
-            scratch.p[i] = state.x[i];
-        }
-    }
-}
-
 /// One XPBD substep (the constraints' denominators must match `sub.inv_mass`, see
 /// [`Constraints::set_inverse_masses`]): predict, one sweep over the springs, the tethers, then `collide` (which
 /// projects the predicted positions out of obstacles and applies friction), then the velocity
@@ -418,11 +386,78 @@ pub fn step(
     finish(sub.h, state, scratch, collide);
 }
 
+/// Long-range attachments: what the tethers of a new set of held particles are computed from.
+struct Attachments {
+    adjacency: Vec<Vec<(usize, f64)>>,
+    rest: Vec<Vector3<f64>>,
+    straight: bool,
+}
+
+/// XPBD for one run: the constraints for its step length and the tethers of the held
+/// particles.
+pub struct Xpbd {
+    constraints: Constraints,
+    attachments: Option<Attachments>,
+    tethers: Vec<Tether>,
+}
+
+impl Xpbd {
+    /// Prepares `springs` on `mesh` (whose `edges` are `(i, j, rest length)`) for step length
+    /// `h`, nothing held.
+    pub fn new(
+        mesh: &Mesh,
+        springs: &[Spring],
+        edges: &[(usize, usize, f64)],
+        h: f64,
+        settings: XpbdSettings,
+    ) -> Xpbd {
+        let mut constraints = Constraints::new(springs, h);
+        let w: Vec<f64> = mesh.mass.iter().map(|m| 1.0 / m).collect();
+        constraints.set_inverse_masses(&w);
+        let attachments = settings.long_range_attachments.then(|| Attachments {
+            adjacency: adjacency(mesh.len(), edges),
+            rest: mesh.rest.clone(),
+            straight: straight_is_geodesic(&mesh.rest, &mesh.triangles, mesh.area()),
+        });
+        Xpbd {
+            constraints,
+            attachments,
+            tethers: Vec::new(),
+        }
+    }
+
+    /// Updates the constraints for inverse masses `w` and the tethers for the held `anchors`.
+    pub fn hold(&mut self, w: &[f64], anchors: &[usize]) {
+        self.constraints.set_inverse_masses(w);
+        if let Some(a) = &self.attachments {
+            self.tethers = tethers(&a.adjacency, &a.rest, anchors, a.straight);
+        }
+    }
+
+    /// One XPBD substep (see [`step`]).
+    pub fn step(
+        &self,
+        sub: &Substep<'_>,
+        state: &mut State,
+        scratch: &mut Scratch,
+        collide: &mut Collide<'_>,
+    ) {
+        step(
+            &self.constraints,
+            &self.tethers,
+            sub,
+            state,
+            scratch,
+            collide,
+        );
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cloth::mesh::{grid, Mesh, Plane};
-    use crate::cloth::springs::{grid_springs, Material};
+    use crate::cloth::model::mesh::{grid, Mesh, Plane};
+    use crate::cloth::model::springs::{grid_springs, Material};
     use crate::cloth::test_rng::uniform;
 
     /// A grid sheet of `nx × ny` particles and its springs.
@@ -483,7 +518,7 @@ mod tests {
                         rest: 0.1,
                         stiffness: 1.0,
                         damping: 0.0,
-                        kind: crate::cloth::springs::SpringKind::Structural,
+                        kind: crate::cloth::model::springs::SpringKind::Structural,
                     }
                 })
                 .collect();

@@ -15,21 +15,20 @@
 //! (and their negatives on the diagonal). Across the spring, `1 − L/l` is negative for a
 //! compressed spring, which would make `−K` indefinite; it is clamped at 0 (the usual definite
 //! form), so `M − h D − h² K` is symmetric positive definite. The system is solved by the filtered,
-//! block-Jacobi preconditioned CG of [`crate::cloth::cg`], matrix-free: one 3 × 3 block per spring.
+//! block-Jacobi preconditioned CG of [`crate::cloth::integrators::cg`], matrix-free: one 3 × 3 block per spring.
 //! Held particles are not stiff springs but Baraff and Witkin's constraint filter: their velocity
 //! change is prescribed (the one that takes them to their target by the step's end) and the CG
 //! never changes it.
 //!
 //! The new velocities give the predicted positions `x + h v`; contact, friction and
 //! self-collision are then the same position projections as for XPBD and projective dynamics
-//! ([`crate::cloth::integrator::finish`]), and the velocity is the projected motion over `h`.
+//! ([`crate::cloth::integrators::substep::finish`]), and the velocity is the projected motion over `h`.
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::cloth::cg::{self, Block, Settings, System};
-use crate::cloth::integrator::{finish, Collide, State, Substep};
-use crate::cloth::springs::Spring;
-use crate::cloth::xpbd::Scratch;
+use crate::cloth::integrators::cg::{self, Block, Settings, System};
+use crate::cloth::integrators::substep::{finish, Collide, Scratch, State, Substep};
+use crate::cloth::model::springs::Spring;
 
 /// A spring's constants, packed for the per-step assembly.
 #[derive(Debug, Clone, Copy)]
@@ -202,8 +201,8 @@ pub fn step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cloth::integrator::run_held_pair;
-    use crate::cloth::springs::SpringKind;
+    use crate::cloth::integrators::substep::run_held_pair;
+    use crate::cloth::model::springs::SpringKind;
 
     /// The spring forces (stretch and damping) at `(x, v)` and the blocks [`assemble`] makes for
     /// a step of `h = 1`.

@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 
-use crate::cloth::aero::sample_rows;
+use crate::cloth::model::aero::sample_rows;
 use crate::error::{Error, Result};
 
 /// A set of particles attached to a path from `start` until `release`.

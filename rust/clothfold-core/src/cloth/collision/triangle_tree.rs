@@ -169,7 +169,7 @@ mod tests {
 
     #[test]
     fn a_query_visits_every_triangle_whose_box_overlaps_once() {
-        use crate::cloth::mesh::{grid, Mesh, Plane};
+        use crate::cloth::model::mesh::{grid, Mesh, Plane};
         let mut uniform = crate::cloth::test_rng::uniform(0x2545_f491_4f6c_dd1d);
         for (nx, ny) in [(2, 2), (3, 5), (11, 8), (20, 13)] {
             let (v, t) = grid(0.4, 0.3, nx, ny, [0.0; 3], Plane::Xy).unwrap();

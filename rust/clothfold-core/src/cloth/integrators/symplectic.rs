@@ -1,8 +1,34 @@
 //! Symplectic (semi-implicit) Euler on the full force model: the validation reference.
 
-use crate::cloth::integrator::{Collide, State, Substep};
-use crate::cloth::springs::Spring;
-use crate::cloth::xpbd::Scratch;
+use crate::cloth::integrators::substep::{Collide, Scratch, State, Substep};
+use crate::cloth::model::springs::Spring;
+
+/// The explicit reference for one run: the springs and the particle masses.
+pub struct Symplectic {
+    springs: Vec<Spring>,
+    mass: Vec<f64>,
+}
+
+impl Symplectic {
+    /// Steps `springs` on particles of masses `mass`.
+    pub fn new(springs: &[Spring], mass: &[f64]) -> Symplectic {
+        Symplectic {
+            springs: springs.to_vec(),
+            mass: mass.to_vec(),
+        }
+    }
+
+    /// One step (see [`step`]).
+    pub fn step(
+        &self,
+        sub: &Substep<'_>,
+        state: &mut State,
+        scratch: &mut Scratch,
+        collide: &mut Collide<'_>,
+    ) {
+        step(&self.springs, &self.mass, sub, state, scratch, collide);
+    }
+}
 
 /// One step: forces at (x, v), then `v += h F / m`, `x += h v`; held particles move to their
 /// targets with the velocity that takes them there; `collide` projects positions, and a particle

@@ -10,7 +10,7 @@ use rapier3d_f64::prelude::{
     SharedShape,
 };
 
-use crate::cloth::contact::friction_correction;
+use crate::cloth::collision::contact::friction_correction;
 use crate::error::{Error, Result};
 
 /// The geometry of an obstacle, in its own frame.

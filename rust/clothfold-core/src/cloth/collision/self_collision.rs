@@ -13,8 +13,8 @@
 
 use nalgebra::Vector3;
 
+use crate::cloth::collision::triangle_tree::{overlap, triangle_boxes, TriangleTree};
 use crate::cloth::simd::avx2_dispatch;
-use crate::cloth::triangle_tree::{overlap, triangle_boxes, TriangleTree};
 
 /// Candidate pairs and the exclusion data of self-collision.
 pub struct SelfCollision {
@@ -549,7 +549,7 @@ mod tests {
 
     #[test]
     fn the_projection_with_shared_triangle_work_gives_the_plain_projections_bits() {
-        use crate::cloth::mesh::{grid, Mesh, Plane as SheetPlane};
+        use crate::cloth::model::mesh::{grid, Mesh, Plane as SheetPlane};
         let mut uniform = test_rng::uniform(0x5851_f42d_4c95_7f2d);
         let (nx, ny, thickness) = (12, 9, 0.01);
         let (v, t) = grid(0.2, 0.15, nx, ny, [0.0; 3], SheetPlane::Xy).unwrap();
@@ -687,7 +687,7 @@ mod tests {
 
     #[test]
     fn the_reused_pair_list_finds_every_pair_a_brute_force_search_finds() {
-        use crate::cloth::mesh::{grid, Mesh, Plane};
+        use crate::cloth::model::mesh::{grid, Mesh, Plane};
         let mut uniform = test_rng::uniform(0x9e37_79b9_7f4a_7c15);
         let (nx, ny) = (9, 7);
         let (vtx, tri) = grid(0.4, 0.3, nx, ny, [0.0; 3], Plane::Xy).unwrap();

@@ -2,7 +2,7 @@
 
 use std::collections::HashMap;
 
-use crate::cloth::mesh::Mesh;
+use crate::cloth::model::mesh::Mesh;
 use crate::error::{Error, Result};
 
 /// What a spring models.
@@ -268,7 +268,7 @@ fn span(mesh: &Mesh, nx: usize, ny: usize, i: usize, j: usize, along_x: bool) ->
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cloth::mesh::{grid, Plane};
+    use crate::cloth::model::mesh::{grid, Plane};
 
     const M: Material = Material {
         stretch: 1000.0,

@@ -211,7 +211,7 @@ mod tests {
 
     #[test]
     fn a_flat_convex_sheet_takes_straight_tethers_an_l_shape_does_not() {
-        use crate::cloth::mesh::{grid, Mesh, Plane};
+        use crate::cloth::model::mesh::{grid, Mesh, Plane};
         let (v, t) = grid(1.0, 0.5, 5, 3, [0.0; 3], Plane::Xz).unwrap();
         let m = Mesh::new(&v, &t, 1.0).unwrap();
         assert!(straight_is_geodesic(&m.rest, &m.triangles, m.area()));

@@ -6,7 +6,7 @@
 //! Alternating over the two is a local step (each `d` is the spring's current direction at its
 //! rest length) and a global step, a linear solve with the constant matrix
 //! `M / h² + Σ k (e_i − e_j)(e_i − e_j)ᵀ` over the free particles, factored once (sparse
-//! Cholesky, [`crate::cloth::envelope`]) and again only when the set of held particles changes.
+//! Cholesky, [`crate::cloth::integrators::sparse_cholesky`]) and again only when the set of held particles changes.
 //! Contact and friction are the same position projection as for XPBD, after the iterations.
 //!
 //! The springs' damping coefficients are not used: implicit Euler dissipates far more than
@@ -14,10 +14,9 @@
 
 use nalgebra::Vector3;
 
-use crate::cloth::envelope::Envelope;
-use crate::cloth::integrator::{finish, Collide, State, Substep};
-use crate::cloth::springs::Spring;
-use crate::cloth::xpbd::{predict, Scratch};
+use crate::cloth::integrators::sparse_cholesky::Envelope;
+use crate::cloth::integrators::substep::{finish, predict, Collide, Scratch, State, Substep};
+use crate::cloth::model::springs::Spring;
 use crate::error::Result;
 
 /// Marks a held particle in [`Solver::row`].
@@ -177,8 +176,8 @@ pub fn step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cloth::integrator::run_held_pair;
-    use crate::cloth::springs::SpringKind;
+    use crate::cloth::integrators::substep::run_held_pair;
+    use crate::cloth::model::springs::SpringKind;
 
     fn spring(i: usize, j: usize, rest: f64, k: f64) -> Spring {
         Spring {

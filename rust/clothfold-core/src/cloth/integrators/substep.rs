@@ -1,42 +1,7 @@
-//! What the integrators share: the state, the choice of method and one substep's inputs.
+//! What the integrators share: the state, one substep's inputs, the scratch buffers, the
+//! inertial prediction and the end of a position-based substep.
 
 use nalgebra::Vector3;
-
-use crate::cloth::xpbd::Scratch;
-use crate::error::{Error, Result};
-
-/// The time-stepping method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Integrator {
-    /// Extended position-based dynamics with one Gauss–Seidel sweep per substep ("small steps",
-    /// Macklin et al. 2016 and 2019) and long-range attachments: the production method.
-    Xpbd,
-    /// Explicit symplectic (semi-implicit) Euler on the force model: the reference for
-    /// validation; needs steps well below the springs' period.
-    SymplecticEuler,
-    /// Projective dynamics / fast mass-spring (Liu et al. 2013): implicit Euler by local–global
-    /// iterations with a prefactored sparse Cholesky ([`crate::cloth::pd`]).
-    ProjectiveDynamics,
-    /// Implicit (backward) Euler linearised once per substep, solved by filtered, preconditioned
-    /// conjugate gradients (Baraff & Witkin 1998, [`crate::cloth::implicit`]).
-    Implicit,
-}
-
-impl Integrator {
-    /// Parses `"xpbd"`, `"symplectic_euler"`, `"pd"` or `"implicit"`.
-    pub fn parse(name: &str) -> Result<Integrator> {
-        match name {
-            "xpbd" => Ok(Integrator::Xpbd),
-            "symplectic_euler" => Ok(Integrator::SymplecticEuler),
-            "pd" => Ok(Integrator::ProjectiveDynamics),
-            "implicit" => Ok(Integrator::Implicit),
-            other => Err(Error::invalid(
-                "integrator",
-                format!("must be 'xpbd', 'symplectic_euler', 'pd' or 'implicit', got {other:?}"),
-            )),
-        }
-    }
-}
 
 /// Particle positions and velocities.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +26,42 @@ pub struct Substep<'a> {
     pub targets: &'a [(usize, Vector3<f64>)],
     /// Global velocity damping rate (1/s): `v ← v (1 − rate h)`.
     pub velocity_damping: f64,
+}
+
+/// Scratch buffers reused across substeps.
+pub struct Scratch {
+    /// Predicted positions.
+    pub p: Vec<Vector3<f64>>,
+    /// Positions at the start of the substep.
+    pub x_prev: Vec<Vector3<f64>>,
+}
+
+impl Scratch {
+    /// Buffers for `n` particles.
+    pub fn new(n: usize) -> Scratch {
+        Scratch {
+            p: vec![Vector3::zeros(); n],
+            x_prev: vec![Vector3::zeros(); n],
+        }
+    }
+}
+
+/// The inertial prediction shared by the position-based integrators: keeps the substep's start
+/// positions in `scratch.x_prev` and writes `x + h·v'` to `scratch.p`, with `v'` the velocity after
+/// gravity, external forces and the velocity damping (held particles, of zero inverse mass, stay).
+pub fn predict(sub: &Substep<'_>, state: &State, scratch: &mut Scratch) {
+    let h = sub.h;
+    let keep = 1.0 - sub.velocity_damping * h;
+    for i in 0..state.x.len() {
+        let w = sub.inv_mass[i];
+        scratch.x_prev[i] = state.x[i];
+        if w > 0.0 {
+            let v = (state.v[i] + (sub.gravity + sub.external[i] * w) * h) * keep;
+            scratch.p[i] = state.x[i] + v * h;
+        } else {
+            scratch.p[i] = state.x[i];
+        }
+    }
 }
 
 /// The contact stage: projects the predicted positions (first argument) out of the table,

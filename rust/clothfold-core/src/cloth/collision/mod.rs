@@ -1,0 +1,8 @@
+//! Collision: the table and its friction, obstacles as rapier colliders, self-collision and the
+//! triangle tree it searches.
+
+pub mod contact;
+pub mod obstacles;
+pub mod self_collision;
+pub mod stage;
+pub mod triangle_tree;

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -173,10 +175,21 @@ def test_convex_hull_and_trimesh_obstacles() -> None:
 
 def test_stats_report_strain_and_substeps() -> None:
     c = Cloth.grid(0.5, 0.5, 10, 10, mass=0.05, origin=(0, 0, 1.0))
-    r = simulate(c, Scene(), [Grasp([0, 9], c.positions[[0, 9]][None])], duration=1.0, substeps=5)
+    hold = [Grasp([0, 9], c.positions[[0, 9]][None])]
+    r = simulate(c, Scene(), hold, duration=1.0, substeps=5, record=("positions",))
     assert r.stats.substeps == 120 * 5
     assert 0 < r.stats.max_strain < 0.2
-    assert r.stats.wall_time > 0
+    # The strain is the largest over the recorded frames of the structural springs', recomputed here.
+    assert r.positions is not None
+    springs = c.springs()
+    pairs = springs["pairs"][springs["kinds"] == 0]
+    rest = springs["rest"][springs["kinds"] == 0]
+    lengths = np.linalg.norm(r.positions[:, pairs[:, 0]] - r.positions[:, pairs[:, 1]], axis=2)
+    assert r.stats.max_strain == pytest.approx(max(0.0, float((lengths / rest - 1.0).max())), rel=1e-12)
+    # The wall time is the only figure that may differ between identical runs.
+    again = simulate(c, Scene(), hold, duration=1.0, substeps=5, record=("positions",))
+    assert dataclasses.replace(again.stats, wall_time=r.stats.wall_time) == r.stats
+    assert np.isfinite(r.stats.wall_time) and r.stats.wall_time >= 0.0
 
 
 # --- bad input ------------------------------------------------------------------------------

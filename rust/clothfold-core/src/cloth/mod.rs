@@ -5,7 +5,7 @@
 //! Grouped by role: the [`model`] (mesh, springs, attachments, air, grasps, markers), the
 //! [`integrators`] and their solvers, [`collision`] (table, obstacles, self-collision), and a
 //! [`simulation`] run that ties them together. The arrows point one way: `simulation` uses the
-//! other three, `integrators` uses `model`, and `model` and `collision` use neither.
+//! other three, `integrators` and `collision` use at most `model`, and `model` uses none.
 
 pub mod collision;
 pub mod integrators;

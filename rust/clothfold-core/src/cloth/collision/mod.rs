@@ -5,4 +5,5 @@ pub mod contact;
 pub mod obstacles;
 pub mod self_collision;
 pub mod stage;
+pub mod triangle_planes;
 pub mod triangle_tree;

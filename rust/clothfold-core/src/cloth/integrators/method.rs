@@ -3,54 +3,13 @@
 
 use crate::cloth::integrators::cg;
 use crate::cloth::integrators::implicit;
-use crate::cloth::integrators::projective_dynamics;
+use crate::cloth::integrators::projective_dynamics::{self, ProjectiveDynamicsSettings};
 use crate::cloth::integrators::substep::{Collide, Scratch, State, Substep};
 use crate::cloth::integrators::symplectic::Symplectic;
-use crate::cloth::integrators::xpbd::Xpbd;
+use crate::cloth::integrators::xpbd::{Xpbd, XpbdSettings};
 use crate::cloth::model::mesh::Mesh;
 use crate::cloth::model::springs::Spring;
-use crate::error::{Error, Result};
-
-/// Settings of XPBD.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct XpbdSettings {
-    /// Whether held particles get long-range attachments (tethers) to the free ones.
-    pub long_range_attachments: bool,
-}
-
-impl Default for XpbdSettings {
-    fn default() -> Self {
-        XpbdSettings {
-            long_range_attachments: true,
-        }
-    }
-}
-
-/// Settings of projective dynamics.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ProjectiveDynamicsSettings {
-    /// Local–global iterations per substep.
-    pub iterations: usize,
-}
-
-impl Default for ProjectiveDynamicsSettings {
-    fn default() -> Self {
-        ProjectiveDynamicsSettings { iterations: 10 }
-    }
-}
-
-impl ProjectiveDynamicsSettings {
-    /// Checks that the iterations are in `1..=10000`.
-    pub fn validate(&self) -> Result<()> {
-        if self.iterations == 0 || self.iterations > 10_000 {
-            return Err(Error::invalid(
-                "iterations",
-                format!("must be in 1..=10000, got {}", self.iterations),
-            ));
-        }
-        Ok(())
-    }
-}
+use crate::error::Result;
 
 /// The time-stepping method and its settings.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -11,5 +11,7 @@ pub mod substep;
 pub mod symplectic;
 pub mod xpbd;
 
-pub use method::{Integrator, ProjectiveDynamicsSettings, Stepper, XpbdSettings};
+pub use method::{Integrator, Stepper};
+pub use projective_dynamics::ProjectiveDynamicsSettings;
 pub use substep::{Scratch, State, Substep};
+pub use xpbd::XpbdSettings;

@@ -17,10 +17,36 @@ use nalgebra::Vector3;
 use crate::cloth::integrators::sparse_cholesky::Envelope;
 use crate::cloth::integrators::substep::{finish, predict, Collide, Scratch, State, Substep};
 use crate::cloth::model::springs::Spring;
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// Marks a held particle in [`Solver::row`].
 const HELD: usize = usize::MAX;
+
+/// Settings of projective dynamics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProjectiveDynamicsSettings {
+    /// Local–global iterations per substep.
+    pub iterations: usize,
+}
+
+impl Default for ProjectiveDynamicsSettings {
+    fn default() -> Self {
+        ProjectiveDynamicsSettings { iterations: 10 }
+    }
+}
+
+impl ProjectiveDynamicsSettings {
+    /// Checks that the iterations are in `1..=10000`.
+    pub fn validate(&self) -> Result<()> {
+        if self.iterations == 0 || self.iterations > 10_000 {
+            return Err(Error::invalid(
+                "iterations",
+                format!("must be in 1..=10000, got {}", self.iterations),
+            ));
+        }
+        Ok(())
+    }
+}
 
 /// The prefactored global step and the springs of the local step.
 pub struct Solver {

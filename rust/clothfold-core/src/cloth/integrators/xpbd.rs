@@ -11,7 +11,6 @@
 
 use nalgebra::Vector3;
 
-use crate::cloth::integrators::method::XpbdSettings;
 use crate::cloth::integrators::substep::{finish, predict, Collide, Scratch, State, Substep};
 use crate::cloth::model::attachments::{
     adjacency, project_tethers, straight_is_geodesic, tethers, Tether,
@@ -226,133 +225,8 @@ fn sweep_scalar(c: &Constraints, w: &[f64], p: &mut [Vector3<f64>], x_prev: &[Ve
     }
 }
 
-/// The sweep with each group's springs in the lanes of AVX2 vectors: the same IEEE operations
-/// as [`project_one`]'s, lane by lane (no fused multiply-add), so the same bits.
 #[cfg(target_arch = "x86_64")]
-mod lanes {
-    use std::arch::x86_64::*;
-
-    use nalgebra::Vector3;
-
-    use super::{project_one, Constraints, Group};
-
-    const _: () = assert!(std::mem::size_of::<Vector3<f64>>() == 3 * 8);
-
-    /// The x, y and z of particles `idx` of the packed coordinates `q`.
-    ///
-    /// # Safety
-    /// Every `idx[k]` must be a particle of `q`, and the processor must have AVX2.
-    #[inline(always)]
-    unsafe fn load(q: *const f64, idx: &[u32; 4]) -> [__m256d; 3] {
-        let at = |k: usize| q.add(3 * idx[k] as usize);
-        let even = _mm256_insertf128_pd(
-            _mm256_castpd128_pd256(_mm_loadu_pd(at(0))),
-            _mm_loadu_pd(at(2)),
-            1,
-        );
-        let odd = _mm256_insertf128_pd(
-            _mm256_castpd128_pd256(_mm_loadu_pd(at(1))),
-            _mm_loadu_pd(at(3)),
-            1,
-        );
-        [
-            _mm256_unpacklo_pd(even, odd),
-            _mm256_unpackhi_pd(even, odd),
-            _mm256_set_pd(*at(3).add(2), *at(2).add(2), *at(1).add(2), *at(0).add(2)),
-        ]
-    }
-
-    /// Writes `v` to particles `idx` of `q`.
-    ///
-    /// # Safety
-    /// As [`load`].
-    #[inline(always)]
-    unsafe fn store(q: *mut f64, idx: &[u32; 4], v: [__m256d; 3]) {
-        let at = |k: usize| q.add(3 * idx[k] as usize);
-        let even = _mm256_unpacklo_pd(v[0], v[1]);
-        let odd = _mm256_unpackhi_pd(v[0], v[1]);
-        _mm_storeu_pd(at(0), _mm256_castpd256_pd128(even));
-        _mm_storeu_pd(at(2), _mm256_extractf128_pd(even, 1));
-        _mm_storeu_pd(at(1), _mm256_castpd256_pd128(odd));
-        _mm_storeu_pd(at(3), _mm256_extractf128_pd(odd, 1));
-        let mut z = [0.0; 4];
-        _mm256_storeu_pd(z.as_mut_ptr(), v[2]);
-        for (k, &zk) in z.iter().enumerate() {
-            *at(k).add(2) = zk;
-        }
-    }
-
-    /// Projects a group's four springs at once.
-    ///
-    /// # Safety
-    /// The group's particles must be particles of `p` and `x_prev`, and the processor must have
-    /// AVX2.
-    #[inline(always)]
-    unsafe fn project(g: &Group, p: *mut f64, x_prev: *const f64) {
-        let pi = load(p, &g.i);
-        let pj = load(p, &g.j);
-        let xi = load(x_prev, &g.i);
-        let xj = load(x_prev, &g.j);
-        let d = [0, 1, 2].map(|c| _mm256_sub_pd(pj[c], pi[c]));
-        let v = [0, 1, 2]
-            .map(|c| _mm256_add_pd(_mm256_sub_pd(_mm256_sub_pd(pj[c], xj[c]), pi[c]), xi[c]));
-        let square = |a: [__m256d; 3], b: [__m256d; 3]| {
-            _mm256_add_pd(
-                _mm256_add_pd(_mm256_mul_pd(a[0], b[0]), _mm256_mul_pd(a[1], b[1])),
-                _mm256_mul_pd(a[2], b[2]),
-            )
-        };
-        let l = _mm256_sqrt_pd(square(d, d));
-        let inv = _mm256_div_pd(_mm256_set1_pd(1.0), l);
-        let n = d.map(|dc| _mm256_mul_pd(dc, inv));
-        let relative = square(v, n);
-        let rest = _mm256_load_pd(g.rest.as_ptr());
-        let damping = _mm256_load_pd(g.damping.as_ptr());
-        let inv_den = _mm256_load_pd(g.inv_denominator.as_ptr());
-        let stretch = _mm256_add_pd(_mm256_sub_pd(l, rest), _mm256_mul_pd(damping, relative));
-        let dl = _mm256_mul_pd(_mm256_xor_pd(stretch, _mm256_set1_pd(-0.0)), inv_den);
-        let si = _mm256_mul_pd(_mm256_load_pd(g.wi.as_ptr()), dl);
-        let sj = _mm256_mul_pd(_mm256_load_pd(g.wj.as_ptr()), dl);
-        let zero = _mm256_setzero_pd();
-        let active = _mm256_and_pd(
-            _mm256_cmp_pd::<_CMP_NEQ_UQ>(inv_den, zero),
-            _mm256_cmp_pd::<_CMP_NEQ_UQ>(l, zero),
-        );
-        let new_i = [0, 1, 2].map(|c| {
-            _mm256_blendv_pd(pi[c], _mm256_sub_pd(pi[c], _mm256_mul_pd(n[c], si)), active)
-        });
-        let new_j = [0, 1, 2].map(|c| {
-            _mm256_blendv_pd(pj[c], _mm256_add_pd(pj[c], _mm256_mul_pd(n[c], sj)), active)
-        });
-        store(p, &g.i, new_i);
-        store(p, &g.j, new_j);
-    }
-
-    /// The sweep, groups in vector lanes.
-    ///
-    /// # Safety
-    /// The processor must have AVX2 (the particles are checked).
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn sweep(
-        c: &Constraints,
-        w: &[f64],
-        p: &mut [Vector3<f64>],
-        x_prev: &[Vector3<f64>],
-    ) {
-        assert!(c.particles <= p.len() && c.particles <= x_prev.len() && c.particles <= w.len());
-        for bounds in c.levels.windows(2) {
-            let (q, x) = (p.as_mut_ptr() as *mut f64, x_prev.as_ptr() as *const f64);
-            for g in &c.groups[bounds[0].0..bounds[1].0] {
-                // SAFETY: every particle of every group is below `c.particles` (checked above),
-                // a group's particles are distinct, and the processor has AVX2.
-                unsafe { project(g, q, x) };
-            }
-            for r in &c.singles[bounds[0].1..bounds[1].1] {
-                project_one(r, w, p, x_prev);
-            }
-        }
-    }
-}
+mod lanes;
 
 /// One Gauss–Seidel sweep over the constraints, level by level: groups in vector lanes when the
 /// processor has AVX2, one spring at a time otherwise (the same bits either way).
@@ -384,6 +258,21 @@ pub fn step(
     sweep(constraints, sub.inv_mass, &mut scratch.p, &scratch.x_prev);
     project_tethers(tethers, &mut scratch.p);
     finish(sub.h, state, scratch, collide);
+}
+
+/// Settings of XPBD.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct XpbdSettings {
+    /// Whether held particles get long-range attachments (tethers) to the free ones.
+    pub long_range_attachments: bool,
+}
+
+impl Default for XpbdSettings {
+    fn default() -> Self {
+        XpbdSettings {
+            long_range_attachments: true,
+        }
+    }
 }
 
 /// Long-range attachments: what the tethers of a new set of held particles are computed from.
@@ -454,134 +343,4 @@ impl Xpbd {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::cloth::model::mesh::{grid, Mesh, Plane};
-    use crate::cloth::model::springs::{grid_springs, Material};
-    use crate::cloth::test_rng::uniform;
-
-    /// A grid sheet of `nx × ny` particles and its springs.
-    fn sheet(nx: usize, ny: usize) -> (Mesh, Vec<Spring>) {
-        let (v, t) = grid(0.3, 0.2, nx, ny, [0.0; 3], Plane::Xz).unwrap();
-        let mesh = Mesh::new(&v, &t, 0.2).unwrap();
-        let material = Material {
-            stretch: 1000.0,
-            shear: 10.0,
-            bending: 1e-5,
-            damping_time: 1e-4,
-        };
-        let springs = grid_springs(&mesh, nx, ny, &material).unwrap();
-        (mesh, springs)
-    }
-
-    /// The sweep as it was before the level schedule: one spring after the other in the
-    /// mesh's order.
-    fn sweep_in_mesh_order(
-        springs: &[Spring],
-        h: f64,
-        w: &[f64],
-        p: &mut [Vector3<f64>],
-        x_prev: &[Vector3<f64>],
-    ) {
-        for s in springs {
-            let damping = s.damping / (s.stiffness * h);
-            let alpha = 1.0 / (s.stiffness * h * h);
-            let r = Record {
-                i: s.i as u32,
-                j: s.j as u32,
-                rest: s.rest,
-                damping,
-                inv_denominator: inverse_denominator(damping, w[s.i] + w[s.j], alpha),
-            };
-            project_one(&r, w, p, x_prev);
-        }
-    }
-
-    fn bits(x: &[Vector3<f64>]) -> Vec<u64> {
-        x.iter()
-            .flat_map(|p| p.iter().map(|c| c.to_bits()))
-            .collect()
-    }
-
-    #[test]
-    fn a_level_shares_no_particle_and_shared_particles_keep_the_mesh_order() {
-        let mut rand = uniform(0x9e37_79b9_7f4a_7c15);
-        for trial in 0..50 {
-            let particles = 2 + trial % 17;
-            let springs: Vec<Spring> = (0..3 * particles)
-                .map(|_| {
-                    let i = (rand() * particles as f64) as usize;
-                    let j = (i + 1 + (rand() * (particles - 1) as f64) as usize) % particles;
-                    Spring {
-                        i,
-                        j,
-                        rest: 0.1,
-                        stiffness: 1.0,
-                        damping: 0.0,
-                        kind: crate::cloth::model::springs::SpringKind::Structural,
-                    }
-                })
-                .collect();
-            let (order, bounds) = schedule(&springs, particles);
-            let mut sorted = order.clone();
-            sorted.sort_unstable();
-            assert_eq!(sorted, (0..springs.len()).collect::<Vec<_>>());
-            assert_eq!(*bounds.last().unwrap(), springs.len());
-            for level in bounds.windows(2) {
-                let mut seen = std::collections::HashSet::new();
-                for &k in &order[level[0]..level[1]] {
-                    assert!(seen.insert(springs[k].i), "trial {trial}");
-                    assert!(seen.insert(springs[k].j), "trial {trial}");
-                }
-            }
-            let mut position = vec![0; springs.len()];
-            for (at, &k) in order.iter().enumerate() {
-                position[k] = at;
-            }
-            for a in 0..springs.len() {
-                for b in a + 1..springs.len() {
-                    let (sa, sb) = (&springs[a], &springs[b]);
-                    if [sa.i, sa.j].iter().any(|q| *q == sb.i || *q == sb.j) {
-                        assert!(position[a] < position[b], "trial {trial}: {a} {b}");
-                    }
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn the_grid_sweeps_in_four_n_plus_one_levels() {
-        let (_, springs) = sheet(64, 64);
-        let (_, bounds) = schedule(&springs, 64 * 64);
-        assert_eq!(bounds.len() - 1, 4 * 64 + 1);
-    }
-
-    #[test]
-    fn the_level_sweep_gives_the_mesh_order_sweeps_bits() {
-        let mut rand = uniform(0x1234_5678_9abc_def1);
-        for (nx, ny) in [(9, 7), (2, 2), (17, 3), (32, 32)] {
-            let (mesh, springs) = sheet(nx, ny);
-            let h = 1e-3;
-            let mut c = Constraints::new(&springs, h);
-            let mut w: Vec<f64> = mesh.mass.iter().map(|m| 1.0 / m).collect();
-            // Two held particles, one spring between held ones, and a spring of zero length.
-            w[0] = 0.0;
-            w[1] = 0.0;
-            c.set_inverse_masses(&w);
-            let x_prev = mesh.rest.clone();
-            let mut start: Vec<Vector3<f64>> = x_prev
-                .iter()
-                .map(|p| p + Vector3::new(rand() - 0.5, rand() - 0.5, rand() - 0.5) * 0.02)
-                .collect();
-            start[nx] = start[0];
-            let (mut a, mut b, mut k) = (start.clone(), start.clone(), start);
-            for _ in 0..5 {
-                sweep_in_mesh_order(&springs, h, &w, &mut a, &x_prev);
-                sweep(&c, &w, &mut b, &x_prev);
-                sweep_scalar(&c, &w, &mut k, &x_prev);
-            }
-            assert_eq!(bits(&a), bits(&b), "{nx} x {ny}");
-            assert_eq!(bits(&a), bits(&k), "{nx} x {ny}");
-        }
-    }
-}
+mod tests;

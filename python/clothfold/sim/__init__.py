@@ -14,6 +14,7 @@ Example:
 """
 
 from clothfold.sim.cloth import Cloth, Markers, towel, towel_markers
+from clothfold.sim.integrators import ImplicitEuler, ProjectiveDynamics, SymplecticEuler, Xpbd
 from clothfold.sim.materials import COTTON_TSHIRT, HAND_TOWEL, Material
 from clothfold.sim.scene import Air, Grasp, Obstacle, Scene, Table
 from clothfold.sim.simulate import DEFAULT_SUBSTEPS, SimResult, SimState, SimStats, simulate, simulate_many
@@ -25,14 +26,18 @@ __all__ = [
     "Air",
     "Cloth",
     "Grasp",
+    "ImplicitEuler",
     "Markers",
     "Material",
     "Obstacle",
+    "ProjectiveDynamics",
     "Scene",
     "SimResult",
     "SimState",
     "SimStats",
+    "SymplecticEuler",
     "Table",
+    "Xpbd",
     "simulate",
     "simulate_many",
     "towel",

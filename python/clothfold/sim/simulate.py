@@ -13,6 +13,14 @@ from clothfold import _core
 from clothfold._arrays import as_float_array
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.sim.cloth import Cloth
+from clothfold.sim.integrators import (
+    ImplicitEuler,
+    IntegratorSettings,
+    ProjectiveDynamics,
+    SymplecticEuler,
+    Xpbd,
+    settings_for,
+)
 from clothfold.sim.scene import Grasp, Scene
 
 __all__ = ["DEFAULT_SUBSTEPS", "SimResult", "SimState", "SimStats", "simulate", "simulate_many"]
@@ -94,7 +102,7 @@ def _spec(
     frame_rate: float,
     record: Sequence[Record] | str,
     substeps: int | None,
-    integrator: Integrator,
+    integrator: Integrator | IntegratorSettings,
     velocity_damping: float,
     long_range_attachments: bool,
     max_speed: float,
@@ -114,11 +122,8 @@ def _spec(
     unknown = set(record) - {"markers", "positions", "velocities"}
     if unknown:
         raise InvalidArgumentError(f"record: unknown channels {sorted(unknown)}", "record")
-    if integrator not in DEFAULT_SUBSTEPS:
-        raise InvalidArgumentError(
-            f"integrator: must be one of {sorted(DEFAULT_SUBSTEPS)}, got {integrator!r}", "integrator"
-        )
-    steps = DEFAULT_SUBSTEPS[integrator] if substeps is None else substeps
+    method = settings_for(integrator)
+    steps = DEFAULT_SUBSTEPS[method.name] if substeps is None else substeps
     if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
         raise InvalidArgumentError(f"substeps: must be an int >= 1, got {substeps!r}", "substeps")
     if isinstance(iterations, bool) or not isinstance(iterations, int | np.integer) or iterations < 1:
@@ -128,16 +133,24 @@ def _spec(
         raise InvalidArgumentError(f"cg_max_iterations: must be an int, got {cg_max_iterations!r}", "cg_max_iterations")
     if isinstance(cg_tolerance, bool) or not isinstance(cg_tolerance, int | float | np.floating):
         raise InvalidArgumentError(f"cg_tolerance: must be a number, got {cg_tolerance!r}", "cg_tolerance")
+    if isinstance(integrator, str):  # the name with the keyword arguments' settings
+        from_keywords: dict[str, IntegratorSettings] = {
+            "xpbd": Xpbd(bool(long_range_attachments)),
+            "symplectic_euler": SymplecticEuler(),
+            "pd": ProjectiveDynamics(int(iterations)),
+            "implicit": ImplicitEuler(float(cg_tolerance), int(cg_max_iterations)),
+        }
+        method = from_keywords[method.name]
     options: dict[str, Any] = {
-        "iterations": int(iterations),
-        "cg_tolerance": float(cg_tolerance),
-        "cg_max_iterations": int(cg_max_iterations),
+        "iterations": method.iterations if isinstance(method, ProjectiveDynamics) else None,
+        "cg_tolerance": method.cg_tolerance if isinstance(method, ImplicitEuler) else None,
+        "cg_max_iterations": method.cg_max_iterations if isinstance(method, ImplicitEuler) else None,
         "duration": duration,
         "frame_rate": frame_rate,
         "substeps": int(steps),
-        "integrator": integrator,
+        "integrator": method.name,
         "velocity_damping": velocity_damping,
-        "long_range_attachments": bool(long_range_attachments),
+        "long_range_attachments": method.long_range_attachments if isinstance(method, Xpbd) else False,
         "max_speed": max_speed,
         "marker_triangles": cloth.markers.triangles,
         "marker_weights": cloth.markers.weights,
@@ -179,7 +192,7 @@ def simulate(
     record: Sequence[Record] | str = ("markers",),
     *,
     substeps: int | None = None,
-    integrator: Integrator = "xpbd",
+    integrator: Integrator | IntegratorSettings = "xpbd",
     velocity_damping: float = 0.0,
     long_range_attachments: bool = True,
     max_speed: float = 100.0,
@@ -201,7 +214,10 @@ def simulate(
     substep with the springs' stretch and damping Jacobians, solved by block-Jacobi preconditioned
     CG with the held particles as filtered constraints; CG stops when its preconditioned residual
     has fallen to ``cg_tolerance`` times its start value, or after ``cg_max_iterations``
-    iterations). ``velocity_damping`` is a
+    iterations). ``integrator`` may also be one of the frozen settings objects of
+    :mod:`clothfold.sim.integrators` (``Xpbd``, ``SymplecticEuler``, ``ProjectiveDynamics``,
+    ``ImplicitEuler``), whose fields then replace the matching keyword arguments (``iterations``,
+    ``cg_tolerance``, ``cg_max_iterations``, ``long_range_attachments``). ``velocity_damping`` is a
     global rate (1/s), 0 by default. ``state`` starts from a previous run's ``final`` instead of
     the rest shape at rest.
 

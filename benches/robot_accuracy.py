@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from clothfold.robot import Robot, baxter, wam_torso
-from clothfold.robot.trajectory import solve_trajectory
+from clothfold.robot.joint_trajectory import solve_trajectory
 
 
 def smooth_joint_path(robot: Robot, rng: np.random.Generator, frames: int = 241, duration: float = 2.0) -> np.ndarray:

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from clothfold.robot import Robot, wam_torso
-from clothfold.robot.trajectory import solve_trajectory
+from clothfold.robot.joint_trajectory import solve_trajectory
 
 FRAMES, DURATION = 600, 5.0
 

@@ -21,7 +21,7 @@ from clothfold.mocap import clean
 from clothfold.mocap.capture import capture
 from clothfold.registration import reward
 from clothfold.robot import Robot, wam_torso
-from clothfold.robot.trajectory import solve_trajectory
+from clothfold.robot.joint_trajectory import solve_trajectory
 from clothfold.tasks.towel.demonstrator import TOWEL_CAPTURE, TowelTask
 from clothfold.tasks.towel.learning import load_training_set
 from clothfold.tasks.towel.record import record_demonstrations

@@ -26,7 +26,7 @@ import numpy as np
 
 from clothfold.registration import reward
 from clothfold.robot import Robot, wam_torso
-from clothfold.robot.trajectory import solve_trajectory
+from clothfold.robot.joint_trajectory import solve_trajectory
 from clothfold.sim import Cloth, Grasp, Scene, SimState, simulate
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.learning import load_training_set

@@ -9,6 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from clothfold.cli.pilco import parse_seeds
+from clothfold.envs import cartpole, pendulum
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 from clothfold.learn._jax import jnp
 from clothfold.learn.gp import GPConfig, fit_gp
@@ -25,9 +27,7 @@ from clothfold.learn.pilco import (
     run_pilco,
     transitions,
 )
-from clothfold.learn.pilco_cli import parse_seeds
 from clothfold.learn.policies import RbfPolicy
-from clothfold.learn.systems import cartpole, pendulum
 
 TINY = PilcoConfig(horizon=1.0, n_basis=3, max_episodes=1, policy_iterations=3, gp=GPConfig(max_iterations=20))
 
@@ -178,7 +178,7 @@ def test_cli_seed_sweep_writes_one_table(tmp_path) -> None:  # type: ignore[no-u
     import argparse
     import json
 
-    from clothfold.learn import pilco_cli
+    from clothfold.cli import pilco as pilco_cli
 
     args = argparse.Namespace(
         system="pendulum",
@@ -202,7 +202,7 @@ def test_cli_seed_sweep_writes_one_table(tmp_path) -> None:  # type: ignore[no-u
 
 
 def test_sweep_table_of_a_seed_without_learnt_episodes() -> None:
-    from clothfold.learn.pilco_cli import sweep_table
+    from clothfold.cli.pilco import sweep_table
 
     row = {"seed": 7, "episodes": None, "interaction_seconds": None, "cost": [40.0], "wall_seconds": 3.0}
     table = sweep_table([{**row, "optimisation_seconds": [], "optimisation_cpu_seconds": []}])

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from clothfold.envs import GRAVITY, cartpole, cartpole_energy, pendulum, pendulum_energy
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
-from clothfold.learn.systems import GRAVITY, cartpole, cartpole_energy, pendulum, pendulum_energy
 
 
 @settings(max_examples=20, deadline=None)

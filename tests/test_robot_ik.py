@@ -12,7 +12,7 @@ from clothfold.bodies import CollisionBody
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 from clothfold.robot import Robot, baxter, wam_torso
 from clothfold.robot._geometry import quat_to_matrix
-from clothfold.robot.trajectory import JointTrajectory, solve_trajectory
+from clothfold.robot.joint_trajectory import JointTrajectory, solve_trajectory
 
 MODELS = {"wam": wam_torso, "baxter": baxter}
 
@@ -323,7 +323,7 @@ def test_fast_quaternion_angle_matches_scipy() -> None:
     from scipy.spatial.transform import Rotation
 
     from clothfold.robot._geometry import quat_angle
-    from clothfold.robot.kinematics import _angle_between
+    from clothfold.robot._geometry import quat_angle_between as _angle_between
 
     rng = np.random.default_rng(17)
     for _ in range(200):
@@ -368,15 +368,19 @@ def test_zero_margin_queries_do_not_miss_shallow_box_overlaps() -> None:
         assert any(a == "left_hand" and b == "right_hand" for _, a, b in touching)
 
 
-def test_robot_method_is_the_function_and_render_draws_the_robot() -> None:
+def test_robot_methods_are_the_functions_and_render_draws_the_robot() -> None:
+    from clothfold.robot import collisions, ik, shapes
     from clothfold.robot.render import render_pose
 
     with Robot(baxter()) as robot:
-        times = np.linspace(0.0, 0.2, 13)
-        targets = np.tile(robot.forward(robot.neutral), (13, 1, 1))
-        a = robot.solve_trajectory(targets, times, orientation=None)
-        b = solve_trajectory(robot, targets, times, orientation=None)
-        assert np.array_equal(a.q, b.q)
+        goal = robot.forward(robot.neutral) + [0.0, 0.05, 0.0]
+        a, b = robot.inverse(goal), ik.inverse(robot, goal)
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+        q = np.tile(robot.neutral, (3, 1))
+        assert robot.collisions_along(q, 0.05) == collisions.collisions_along(robot, q, 0.05)
+        mine, theirs = robot.collision_shapes(), shapes.collision_shapes(robot.model)
+        assert [s.name for s in mine] == [s.name for s in theirs]
+        assert all(np.array_equal(s.local_pose, t.local_pose) for s, t in zip(mine, theirs, strict=True))
         image = render_pose(robot, robot.neutral, width=80, height=60)
         assert image.shape == (60, 80, 3) and image.dtype == np.uint8
         drawn = image.sum(axis=2) < 3 * 250

@@ -163,7 +163,7 @@ def test_pilco_on_the_shirt_is_deterministic(task: ShirtTask) -> None:
 
 
 def test_table_ii_summarises_the_runs() -> None:
-    from clothfold.tasks.shirt.cli import table_ii, table_markdown
+    from clothfold.cli.shirt import table_ii, table_markdown
 
     runs = [
         {"method": "pilco", "seed": 0, "E_m": [0.3, 0.1, 0.05], "final_E_m": 0.05, "episodes": 7},

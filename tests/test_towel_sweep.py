@@ -16,12 +16,12 @@ from clothfold.learn import PowerConfig
 from clothfold.sim import SimState
 from clothfold.tasks.towel.analysis import components_by_rate
 from clothfold.tasks.towel.demonstrator import TowelTask
+from clothfold.tasks.towel.figures import components_figure, rollout_animation
 from clothfold.tasks.towel.finishing import finish_fold
 from clothfold.tasks.towel.learning import METHODS, LearnConfig, learn, load_training_set
 from clothfold.tasks.towel.record import record_demonstrations
 from clothfold.tasks.towel.rollout import RolloutConfig
 from clothfold.tasks.towel.sweep import README_BEGIN, README_END, readme_table, run_sweep, sweep_table, table_markdown
-from clothfold.viz import components_figure, rollout_animation
 
 TASK = TowelTask(nx=10, ny=6)
 

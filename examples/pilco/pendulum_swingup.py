@@ -6,8 +6,8 @@ Prints one line per episode, then a summary line:
 
 from __future__ import annotations
 
+from clothfold.envs import pendulum
 from clothfold.learn.pilco import PilcoConfig, run_pilco
-from clothfold.learn.systems import pendulum
 
 
 def main() -> None:

@@ -18,8 +18,8 @@ import time
 import numpy as np
 
 from clothfold.robot import Robot, wam_torso
+from clothfold.robot.joint_trajectory import solve_trajectory
 from clothfold.robot.render import Camera, render_pose, save_png
-from clothfold.robot.trajectory import solve_trajectory
 
 
 def swing(rng: np.random.Generator, rate: float = 120.0, duration: float = 1.5) -> tuple[np.ndarray, np.ndarray]:

@@ -23,7 +23,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from clothfold._arrays import as_float_array
+from clothfold._checks import as_float_array
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 
 __all__ = ["SHAPE_SIZES", "CollisionBody"]

@@ -18,14 +18,13 @@ Example:
 
 from __future__ import annotations
 
-import math
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold import _core
-from clothfold._arrays import as_float_array
+from clothfold._checks import as_float_array, integer, number
 from clothfold._core import IcpResult
 from clothfold.exceptions import InvalidArgumentError
 
@@ -56,22 +55,6 @@ def _restarts(restarts: int | str) -> int:
     if restarts < 1:
         raise InvalidArgumentError(f"restarts: must be 'auto' or >= 1, got {restarts}", "restarts")
     return int(restarts)
-
-
-def _count(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise InvalidArgumentError(f"{name}: must be an int, got {value!r}", name)
-    return int(value)
-
-
-def _real(name: str, value: Any) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgumentError(f"{name}: must be a number, got {value!r}", name) from exc
-    if math.isnan(out):
-        raise InvalidArgumentError(f"{name}: must not be NaN", name)
-    return out
 
 
 def kabsch(source: ArrayLike, target: ArrayLike, weights: ArrayLike | None = None) -> NDArray[np.float64]:
@@ -121,9 +104,9 @@ def icp(
     return _core.icp(
         as_float_array("source", source),
         as_float_array("target", target),
-        _count("max_iterations", max_iterations),
-        _real("tolerance", tolerance),
-        _real("trim", trim),
+        integer("max_iterations", max_iterations),
+        number("tolerance", tolerance),
+        number("trim", trim),
         _restarts(restarts),
     )
 
@@ -168,9 +151,9 @@ def min_icp_error(
         as_float_array("training_finals", training_finals),
         as_float_array("final", final),
         method,
-        _count("max_iterations", max_iterations),
-        _real("tolerance", tolerance),
-        _real("trim", trim),
+        integer("max_iterations", max_iterations),
+        number("tolerance", tolerance),
+        number("trim", trim),
         _restarts(restarts),
         _permutations(permutations),
     )
@@ -210,9 +193,9 @@ def min_icp_errors(
         as_float_array("training_finals", training_finals),
         as_float_array("finals", finals),
         method,
-        _count("max_iterations", max_iterations),
-        _real("tolerance", tolerance),
-        _real("trim", trim),
+        integer("max_iterations", max_iterations),
+        number("tolerance", tolerance),
+        number("trim", trim),
         _restarts(restarts),
         _permutations(permutations),
     )
@@ -239,4 +222,4 @@ def ring_permutations(n: int, corners: ArrayLike) -> NDArray[np.int64]:
     c = np.asarray(corners)
     if c.ndim != 1 or not np.issubdtype(c.dtype, np.integer):
         raise InvalidArgumentError("corners: must be a 1-D sequence of ints", "corners")
-    return _core.ring_permutations(_count("n", n), [int(v) for v in c])
+    return _core.ring_permutations(integer("n", n), [int(v) for v in c])

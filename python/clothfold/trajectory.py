@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold import _core
-from clothfold._arrays import as_float_array
+from clothfold._checks import as_float_array
 from clothfold.exceptions import InvalidArgumentError, ShapeError
 
 __all__ = ["FIXED_FRAMES", "Dataset", "resample", "resample_at", "to_fixed"]

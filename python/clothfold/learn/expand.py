@@ -10,8 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from clothfold._checks import matrix, positive
 from clothfold.exceptions import InvalidArgumentError
-from clothfold.learn._checks import matrix, positive
 
 __all__ = ["ExpandResult", "expand"]
 

@@ -31,8 +31,8 @@ import scipy.linalg
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from clothfold._checks import matrix
 from clothfold.exceptions import ClothfoldError, InvalidArgumentError, ShapeError
-from clothfold.learn._checks import matrix
 from clothfold.learn._jax import batch_map, jax, jnp, single_threaded_blas
 
 __all__ = [

@@ -9,8 +9,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.cluster import KMeans
 
+from clothfold._checks import matrix
 from clothfold.exceptions import InvalidArgumentError
-from clothfold.learn._checks import matrix
 
 __all__ = ["Clustering", "KMeansConfig", "explore"]
 

@@ -22,8 +22,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from clothfold._checks import matrix, positive
 from clothfold.exceptions import InvalidArgumentError
-from clothfold.learn._checks import matrix, positive
 
 __all__ = ["ActionNoise", "PowerConfig", "PowerSearch", "converged", "importance_update", "modified_update"]
 

@@ -9,8 +9,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import RBFInterpolator
 from scipy.spatial.distance import pdist
 
+from clothfold._checks import matrix, positive
 from clothfold.exceptions import ClothfoldError, InvalidArgumentError
-from clothfold.learn._checks import matrix, positive
 
 __all__ = ["RBFRegressor"]
 

@@ -7,7 +7,6 @@ Every step runs in Rust with the GIL released; :func:`clean` runs them all in on
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -16,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold import _core
-from clothfold._arrays import as_float_array
+from clothfold._checks import as_float_array, integer, positive
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.mocap.recording import Recording, check_times
 
@@ -41,24 +40,6 @@ METHOD_NAMES = ("observed", "edge", "spline", "pca", "missing")
 _OBSERVED, _MISSING = 0, 4
 
 Method = Literal["edge", "spline", "pca"]
-
-
-def _int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise InvalidArgumentError(f"{name}: must be an int, got {value!r}", name)
-    if value < minimum:
-        raise InvalidArgumentError(f"{name}: must be >= {minimum}, got {value}", name)
-    return int(value)
-
-
-def _positive(name: str, value: Any) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgumentError(f"{name}: must be a number, got {value!r}", name) from exc
-    if not (math.isfinite(out) and out > 0):
-        raise InvalidArgumentError(f"{name}: must be > 0, got {value}", name)
-    return out
 
 
 def initial_methods(points: ArrayLike) -> NDArray[np.uint8]:
@@ -186,10 +167,10 @@ def track_markers(
     _check_recording(recording)
     pts, source, ghosts = _core.track_markers(
         recording.points,
-        _int("n_markers", n_markers, 1),
-        _positive("max_jump", max_jump),
+        integer("n_markers", n_markers, 1),
+        positive("max_jump", max_jump),
         float(gate_growth),
-        _positive("max_gate", max_gate),
+        positive("max_gate", max_gate),
         bool(predict_velocity),
     )
     labels = [f"M{i:02d}" for i in range(pts.shape[1])]
@@ -221,8 +202,8 @@ def fill_edges(
     """
     p = as_float_array("points", points)
     m = initial_methods(p) if methods is None else np.ascontiguousarray(methods, dtype=np.uint8)
-    x = 2**62 if max_extrapolation is None else _int("max_extrapolation", max_extrapolation, 0)
-    return _core.fill_edges(p, m, [int(c) for c in corners], _int("min_edge_points", min_edge_points, 0), x)
+    x = 2**62 if max_extrapolation is None else integer("max_extrapolation", max_extrapolation, 0)
+    return _core.fill_edges(p, m, [int(c) for c in corners], integer("min_edge_points", min_edge_points, 0), x)
 
 
 def fill_spline(
@@ -241,7 +222,7 @@ def fill_spline(
     p = as_float_array("points", points)
     m = initial_methods(p) if methods is None else np.ascontiguousarray(methods, dtype=np.uint8)
     return _core.fill_spline(
-        t, p, m, _int("degree", degree, 0), _int("context", context, 0), _int("max_gap", max_gap, 0)
+        t, p, m, integer("degree", degree, 0), integer("context", context, 0), integer("max_gap", max_gap, 0)
     )
 
 
@@ -262,9 +243,9 @@ def fill_pca(
         p,
         m,
         float(variance),
-        _int("max_gap", max_gap, 0),
-        _int("window", window, 0),
-        _int("min_complete", min_complete, 0),
+        integer("max_gap", max_gap, 0),
+        integer("window", window, 0),
+        integer("min_complete", min_complete, 0),
     )
 
 
@@ -333,30 +314,30 @@ def clean(
     check_times(recording.times, min_frames=2)
     if degree not in (3, 5):
         raise InvalidArgumentError(f"degree: must be 3 or 5, got {degree!r}", "degree")
-    _int("min_edge_points", min_edge_points, 4)
+    integer("min_edge_points", min_edge_points, 4)
     variance = float(pca_variance)
     if not 0.0 < variance <= 1.0:
         raise InvalidArgumentError(f"pca_variance: must be in (0, 1], got {pca_variance}", "pca_variance")
     pts, codes, source, ghosts, order, found_corners, failures, attempts = _core.clean(
         recording.times,
         recording.points,
-        _int("n_markers", n_markers, 1),
-        _positive("max_jump", max_jump),
+        integer("n_markers", n_markers, 1),
+        positive("max_jump", max_jump),
         float(gate_growth),
-        _positive("max_gate", max_gate),
+        positive("max_gate", max_gate),
         bool(predict_velocity),
         layout,
-        None if corners is None else [_int("corners", c, 0) for c in corners],
+        None if corners is None else [integer("corners", c, 0) for c in corners],
         [str(m) for m in methods],
-        _int("min_edge_points", min_edge_points, 0),
-        2**62 if max_extrapolation is None else _int("max_extrapolation", max_extrapolation, 0),
-        _int("degree", degree, 0),
-        _int("context", context, 0),
-        _int("spline_max_gap", spline_max_gap, 0),
-        _int("max_gap", max_gap, 0),
+        integer("min_edge_points", min_edge_points, 0),
+        2**62 if max_extrapolation is None else integer("max_extrapolation", max_extrapolation, 0),
+        integer("degree", degree, 0),
+        integer("context", context, 0),
+        integer("spline_max_gap", spline_max_gap, 0),
+        integer("max_gap", max_gap, 0),
         variance,
-        _int("pca_window", pca_window, 0),
-        _int("pca_min_complete", pca_min_complete, 2),
+        integer("pca_window", pca_window, 0),
+        integer("pca_min_complete", pca_min_complete, 2),
     )
     missing_before = source < 0
     report = _report(missing_before, codes, ghosts, failures, attempts, found_corners or None)

@@ -15,15 +15,20 @@ Derivation in DH frame 0 (the shoulder), with ``A = 0.045``, ``B = 0.3``, ``L = 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pybullet as pb
 from numpy.typing import NDArray
 
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.robot._geometry import rpy_to_matrix
+from clothfold.robot.collisions import CLEARANCE_QUERY
 from clothfold.robot.description import SIDES
-from clothfold.robot.kinematics import CLEARANCE_QUERY, Robot
 from clothfold.robot.models import WAM_DH, WAM_GRASP_OFFSET, WAM_SHOULDER_HEIGHT
+
+if TYPE_CHECKING:
+    from clothfold.robot.kinematics import Robot
 
 __all__ = ["WamAnalyticIk", "wam_dh_forward", "wam_ik_candidates"]
 

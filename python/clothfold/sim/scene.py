@@ -10,7 +10,7 @@ from typing import Any, Generic, Literal, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from clothfold._arrays import as_float_array
+from clothfold._checks import as_float_array
 from clothfold.bodies import CollisionBody
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 

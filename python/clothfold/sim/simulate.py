@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from clothfold import _core
-from clothfold._arrays import as_float_array
+from clothfold._checks import as_float_array
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.sim.cloth import Cloth
 from clothfold.sim.scene import Grasp, Scene

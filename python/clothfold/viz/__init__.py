@@ -1,14 +1,10 @@
-"""Figures (matplotlib, Agg backend): the towel paper's figures and the project's diagnostics."""
+"""Shared figures (matplotlib, Agg backend): the motion-capture diagnostics. A task's own figures
+sit with their task (:mod:`clothfold.tasks.towel.figures`)."""
 
 from clothfold.viz.mocap import edge_reconstruction_figure, gap_timeline_figure, ghosts_figure
-from clothfold.viz.towel import components_figure, regressors_figure, rewards_figure, rollout_animation
 
 __all__ = [
-    "components_figure",
     "edge_reconstruction_figure",
     "gap_timeline_figure",
     "ghosts_figure",
-    "regressors_figure",
-    "rewards_figure",
-    "rollout_animation",
 ]

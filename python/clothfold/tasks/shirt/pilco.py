@@ -2,11 +2,11 @@
 
 The shirt is not a function of the hand's state alone (the cloth's shape is hidden), so the task
 is a stateful :class:`ShirtSystem`: :meth:`ShirtSystem.reset` starts an episode on the cloth and
-:meth:`ShirtSystem.step` continues it. PILCO's pieces come from :mod:`clothfold.learn.pilco`
-unchanged (:func:`~clothfold.learn.pilco.optimise_policy`, GP fits, the saturating cost); only
-the episode loop is the task's own, because each episode runs on the simulated cloth and learning
-stops on the paper's criterion (``E_m < 0.15`` in five consecutive episodes) rather than on the
-cost.
+:meth:`ShirtSystem.step` continues it. The episode loop is
+:func:`clothfold.learn.pilco.run_pilco`'s (GP fits, policy optimisation, the saturating cost);
+the task gives it hooks: each episode runs on the simulated cloth from the task's start, and
+learning stops on the paper's criterion (``E_m < 0.15`` in five consecutive episodes) rather
+than on the cost.
 
 The cost is the paper's Eq. (5), ``1 − exp(−½ |C (x − x_target)|² / width²)``, on the whole
 state, with ``C = diag(1, …, 1, yaw_weight)`` so that a yaw off by π/2 weighs like
@@ -26,12 +26,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from clothfold.exceptions import InvalidArgumentError, ShapeError
 from clothfold.learn._jax import jax, jnp, single_threaded_blas
-from clothfold.learn.gp import GPConfig, fit_gp
-from clothfold.learn.pilco import Layout, immediate_cost, optimise_policy, transitions
-from clothfold.learn.policies import RbfPolicy
+from clothfold.learn.gp import GPConfig
+from clothfold.learn.pilco import EpisodeRecord, PilcoConfig, immediate_cost, run_pilco
 from clothfold.tasks.shirt.task import Episode, ShirtTask, consecutive_success
 
-__all__ = ["ShirtPilcoConfig", "ShirtRun", "ShirtSystem", "run_shirt_pilco"]
+__all__ = ["ShirtPilcoConfig", "ShirtRun", "ShirtSystem", "pilco_config", "run_shirt_pilco"]
 
 
 @dataclass(frozen=True)
@@ -181,6 +180,28 @@ def _full_cost(task: ShirtTask, system: ShirtSystem, episode: Episode) -> float:
     return float(immediate_cost(full, states).sum())
 
 
+def pilco_config(config: ShirtPilcoConfig, system: ShirtSystem) -> PilcoConfig:
+    """The library's :class:`~clothfold.learn.pilco.PilcoConfig` for the shirt's settings: one
+    policy optimisation per episode (no restarts), episodes counted with the random ones, and
+    no cost-based stop (the shirt stops on ``E_m``)."""
+    n_moves = system.task.config.n_moves
+    n_random = min(int(config.n_initial_rollouts), int(config.max_episodes))
+    return PilcoConfig(
+        horizon=n_moves * system.dt,
+        policy="rbf",
+        n_basis=int(config.n_basis),
+        n_initial_rollouts=n_random,
+        max_episodes=int(config.max_episodes) - n_random,
+        policy_iterations=int(config.policy_iterations),
+        gp=config.gp,
+        stop_on_success=False,
+        model_pad_to=int(config.gp.pad_to),
+        policy_restarts=0,
+        restart_episodes=0,
+        restart_on_stall=False,
+    )
+
+
 @single_threaded_blas
 def run_shirt_pilco(
     task: ShirtTask,
@@ -190,20 +211,23 @@ def run_shirt_pilco(
     on_episode: Callable[[ShirtRun], None] | None = None,
 ) -> ShirtRun:
     """PILCO on the sleeve fold until ``E_m < success_threshold`` in ``success_run`` consecutive
-    episodes or ``max_episodes``; ``on_episode`` receives the run so far after every episode."""
+    episodes or ``max_episodes``; ``on_episode`` receives the run so far after every episode.
+
+    The loop is :func:`clothfold.learn.pilco.run_pilco`'s; this adapter gives it the shirt's
+    episodes (each on the simulated cloth, from the task's start), its starting parameters
+    (drawn before the first episode) and its stop, and scores every episode by ``E_m``.
+    """
     cfg = ShirtPilcoConfig() if config is None else config
     if not isinstance(cfg, ShirtPilcoConfig):
         raise InvalidArgumentError("config: must be a ShirtPilcoConfig", "config")
     cfg.validate()
     tc = task.config
     system = ShirtSystem(task, cfg)
-    layout = Layout.of(system)
+    pcfg = pilco_config(cfg, system)
     rng = np.random.default_rng(seed)
-    policy = RbfPolicy(n_basis=int(cfg.n_basis))
+    policy = pcfg.make_policy()
     lim = jnp.asarray(system.control_limit)
     evaluate = jax.jit(lambda p, z: lim * jnp.sin(policy(p, z)))
-    inputs: list[NDArray[np.float64]] = []
-    targets: list[NDArray[np.float64]] = []
     e_m: list[float] = []
     cost: list[float] = []
     seconds: list[float] = []
@@ -212,9 +236,10 @@ def run_shirt_pilco(
     opt_seconds: list[float] = []
     method = "pilco" if cfg.marker_term else "pilco-no-marker"
     params = policy.init(system.initial_mean, system.initial_cov, 4, rng)
-    first: int | None = None
+    first: list[int | None] = [None]
     final_hand: list[list[float]] = []
     final_controls: list[list[float]] = []
+    clock = [time.perf_counter()]
 
     def snapshot() -> ShirtRun:
         return ShirtRun(
@@ -222,7 +247,7 @@ def run_shirt_pilco(
             int(seed),
             list(e_m),
             list(cost),
-            first,
+            first[0],
             list(seconds),
             final_hand,
             final_controls,
@@ -233,47 +258,55 @@ def run_shirt_pilco(
             },
         )
 
-    for k in range(int(cfg.max_episodes)):
-        t0 = time.perf_counter()
-        random = k < int(cfg.n_initial_rollouts)
-        pred: float | None = None
-        if not random:
-            model = fit_gp(np.concatenate(inputs), np.concatenate(targets), cfg.gp, rng)
-            t1 = time.perf_counter()
-            params, pred, _ = optimise_policy(
-                system, model, policy, params, tc.n_moves, int(cfg.policy_iterations), int(cfg.gp.pad_to)
-            )
-            gp_seconds.append(t1 - t0)
-            opt_seconds.append(time.perf_counter() - t1)
-        x = system.reset()
+    def episode(
+        shirt: ShirtSystem, n_steps: int, rng: np.random.Generator, pol: Any, p: dict[str, Any] | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        x = shirt.reset()
         states, controls = [x], []
-        for _ in range(tc.n_moves):
-            if random:
-                u = rng.uniform(-system.control_limit, system.control_limit)
+        for _ in range(n_steps):
+            if pol is None:
+                u = rng.uniform(-shirt.control_limit, shirt.control_limit)
             else:
-                u = np.asarray(evaluate(params, jnp.asarray(x[None])))[0]
-            x = system.step(x, u)
+                u = np.asarray(evaluate(p, jnp.asarray(x[None])))[0]
+            x = shirt.step(x, u)
             states.append(x)
             controls.append(u)
-        zin, dx = transitions(layout, np.array(states), np.array(controls))
-        inputs.append(zin)
-        targets.append(dx)
+        out = np.array(states)
+        return out, out, np.array(controls)
+
+    def scored(rec: EpisodeRecord) -> None:
+        nonlocal final_hand, final_controls
         ep = system.episode
         assert ep is not None
+        now = time.perf_counter()
+        pred = None if rec.random else rec.predicted_cost
+        if not rec.random:
+            gp_seconds.append(rec.gp_seconds)
+            opt_seconds.append(rec.optimisation_seconds)
         e_m.append(ep.e_m())
         cost.append(_full_cost(task, system, ep))
         predicted.append(pred)
-        seconds.append(time.perf_counter() - t0)
+        seconds.append(now - clock[0])
+        clock[0] = now
         final_hand = [m.hand.tolist() for m in ep.moves]
-        final_controls = [np.asarray(u, dtype=float).tolist() for u in controls]
-        first = consecutive_success(e_m, tc.success_threshold, tc.success_run)
+        final_controls = [np.asarray(u, dtype=float).tolist() for u in rec.controls]
+        first[0] = consecutive_success(e_m, tc.success_threshold, tc.success_run)
         if log is not None:
             log(
-                f"{method} seed {seed} episode {k + 1} {'random' if random else 'policy'} E_m {e_m[-1]:.4f} "
-                f"cost {cost[-1]:.3f} predicted {'-' if pred is None else f'{pred:.3f}'} {seconds[-1]:.1f}s"
+                f"{method} seed {seed} episode {rec.index + 1} {'random' if rec.random else 'policy'} "
+                f"E_m {e_m[-1]:.4f} cost {cost[-1]:.3f} predicted {'-' if pred is None else f'{pred:.3f}'} "
+                f"{seconds[-1]:.1f}s"
             )
         if on_episode is not None:
             on_episode(snapshot())
-        if first is not None:
-            break
+
+    run_pilco(
+        system,
+        pcfg,
+        rng=rng,
+        params=params,
+        episode=episode,
+        on_episode=scored,
+        stop=lambda records: first[0] is not None,
+    )
     return snapshot()

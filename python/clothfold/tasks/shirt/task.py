@@ -35,7 +35,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from clothfold._arrays import as_float_array
+from clothfold._checks import as_float_array
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 from clothfold.sim import SimState, simulate
 from clothfold.tasks.shirt.garment import MARKER_NAMES

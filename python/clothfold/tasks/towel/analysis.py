@@ -15,9 +15,9 @@ from sklearn.neural_network import MLPRegressor
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVR, NuSVR
 
+from clothfold._checks import matrix
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.learn import RBFRegressor, fit_pca
-from clothfold.learn._checks import matrix
 from clothfold.learn.power import ACTION_CHANNELS
 
 __all__ = ["MODELS", "RegressorScore", "compare_regressors", "components_by_rate", "gripper_point_error"]

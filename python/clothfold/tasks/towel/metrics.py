@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from clothfold._arrays import as_float_array
+from clothfold._checks import as_float_array
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 
 __all__ = ["fold_error", "fold_quality", "grid_mirror_pairs"]

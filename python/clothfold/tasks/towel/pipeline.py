@@ -59,7 +59,7 @@ def run_main_job(
     regressor comparison, takes minutes because of its neural network: ``clothfold towel
     regressors``.)"""
     from clothfold.robot import Robot, wam_torso
-    from clothfold.viz import components_figure, rewards_figure, rollout_animation
+    from clothfold.tasks.towel.figures import components_figure, rewards_figure, rollout_animation
 
     root = Path(out)
     t0 = time.perf_counter()
@@ -151,7 +151,7 @@ def regressor_figure_job(demos: str | Path, out: str | Path, *, seed: int = 0) -
     import numpy as np
 
     from clothfold.tasks.towel.analysis import compare_regressors
-    from clothfold.viz import regressors_figure
+    from clothfold.tasks.towel.figures import regressors_figure
 
     training = load_training_set(demos)
     scores = compare_regressors(training.observations, training.actions, rng=np.random.default_rng(seed))

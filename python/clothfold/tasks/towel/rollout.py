@@ -21,7 +21,7 @@ from clothfold.mocap import clean
 from clothfold.mocap.capture import CaptureConfig, capture
 from clothfold.registration import reward
 from clothfold.robot import Robot
-from clothfold.robot.trajectory import JointTrajectory, solve_trajectory
+from clothfold.robot.joint_trajectory import JointTrajectory, solve_trajectory
 from clothfold.sim import Cloth, Grasp, SimResult, simulate
 from clothfold.sim.simulate import SimState
 from clothfold.tasks.towel.demonstrator import TOWEL_CAPTURE, TowelTask

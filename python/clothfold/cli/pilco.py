@@ -61,8 +61,8 @@ def _one(args: argparse.Namespace, seed: int, out: Path) -> dict[str, Any]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from clothfold.envs import cartpole, pendulum
     from clothfold.learn.pilco import PilcoConfig, run_pilco
-    from clothfold.learn.systems import cartpole, pendulum
 
     system = cartpole() if args.system == "cartpole" else pendulum()
     config = PilcoConfig(

@@ -10,7 +10,7 @@ could not be followed.
 Example:
     >>> import numpy as np
     >>> from clothfold.robot import Robot, wam_torso
-    >>> from clothfold.robot.trajectory import solve_trajectory
+    >>> from clothfold.robot.joint_trajectory import solve_trajectory
     >>> with Robot(wam_torso()) as robot:
     ...     start = robot.forward(robot.neutral)
     ...     times = np.linspace(0.0, 1.0, 61)
@@ -28,11 +28,14 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from clothfold._arrays import as_float_array
+from clothfold._checks import as_float_array
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 from clothfold.robot._geometry import quat_angle
+from clothfold.robot.collisions import Collision
 from clothfold.robot.description import SIDES
-from clothfold.robot.kinematics import Collision, Robot, resolve_orientation
+from clothfold.robot.ik import resolve_orientation
+from clothfold.robot.kinematics import Robot
+from clothfold.robot.wam_ik import WamAnalyticIk
 
 __all__ = ["JointTrajectory", "solve_trajectory"]
 
@@ -176,8 +179,6 @@ def solve_trajectory(
     rng = np.random.default_rng(0) if rng is None else rng
     solver = None
     if method == "analytic":
-        from clothfold.robot.wam_ik import WamAnalyticIk
-
         if quats is None:
             raise InvalidArgumentError(
                 "orientation: the closed-form WAM IK solves full grip poses; give an orientation "

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -19,7 +19,9 @@ from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
 from clothfold.exceptions import InvalidArgumentError
-from clothfold.tasks.towel.analysis import RegressorScore
+
+if TYPE_CHECKING:  # only a type hint here: the analysis module pulls scikit-learn in
+    from clothfold.tasks.towel.analysis import RegressorScore
 
 __all__ = ["components_figure", "regressors_figure", "rewards_figure", "rollout_animation"]
 

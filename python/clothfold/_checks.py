@@ -1,0 +1,80 @@
+"""Argument checks shared by the package: conversion of user input to the arrays the native
+core takes (float64, C-contiguous) and the checks of numbers, counts and matrices.
+
+Each check returns the value in the form the caller works with and raises a
+:class:`~clothfold.exceptions.InvalidArgumentError` (or its :class:`ShapeError` /
+:class:`NonFiniteError` subclasses) naming the argument.
+
+Example:
+    >>> from clothfold._checks import integer, positive
+    >>> integer("n", 3, minimum=1), positive("width", "0.5")
+    (3, 0.5)
+    >>> integer("n", 0, minimum=1)
+    Traceback (most recent call last):
+    ...
+    clothfold.exceptions.InvalidArgumentError: n: must be >= 1, got 0
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
+
+__all__ = ["as_float_array", "integer", "matrix", "number", "positive"]
+
+
+def as_float_array(name: str, value: Any) -> NDArray[np.float64]:
+    """``value`` as a C-contiguous float64 array, copying only when needed.
+
+    Raises :class:`InvalidArgumentError` naming ``name`` when it cannot be read as numbers.
+    """
+    try:
+        return np.ascontiguousarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidArgumentError(f"{name}: cannot be read as a float64 array ({exc})", name) from exc
+
+
+def integer(name: str, value: Any, minimum: int | None = None) -> int:
+    """``value`` as an ``int`` (a Python or NumPy integer, not a bool), at least ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise InvalidArgumentError(f"{name}: must be an int, got {value!r}", name)
+    if minimum is not None and value < minimum:
+        raise InvalidArgumentError(f"{name}: must be >= {minimum}, got {value}", name)
+    return int(value)
+
+
+def number(name: str, value: Any) -> float:
+    """``value`` as a ``float`` that is not NaN (infinities pass)."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InvalidArgumentError(f"{name}: must be a number, got {value!r}", name) from exc
+    if math.isnan(out):
+        raise InvalidArgumentError(f"{name}: must not be NaN", name)
+    return out
+
+
+def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    """``value`` as a finite ``float`` > 0 (or >= 0 with ``allow_zero``)."""
+    v = number(name, value)
+    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise InvalidArgumentError(f"{name}: must be {'>=' if allow_zero else '>'} 0, got {value!r}", name)
+    return v
+
+
+def matrix(name: str, value: Any, *, min_rows: int = 1, cols: int | None = None) -> NDArray[np.float64]:
+    """A finite 2-D float array with at least ``min_rows`` rows (and ``cols`` columns if given)."""
+    x = as_float_array(name, value)
+    if x.ndim != 2 or (cols is not None and x.shape[1] != cols):
+        want = f"(N, {cols})" if cols is not None else "(N, D)"
+        raise ShapeError(f"{name}: expected shape {want}, got {x.shape}", name)
+    if x.shape[0] < min_rows:
+        raise InvalidArgumentError(f"{name}: needs at least {min_rows} rows, got {x.shape[0]}", name)
+    if not np.all(np.isfinite(x)):
+        raise NonFiniteError(f"{name}: non-finite value", name)
+    return x

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from clothfold.learn.moments import select
 from clothfold.learn.pilco import (
     Layout,
     PilcoConfig,
+    PilcoResult,
     System,
     augment,
     immediate_cost,
@@ -58,8 +60,14 @@ def test_transitions_are_state_differences(rng: np.random.Generator) -> None:
     np.testing.assert_allclose(x[:, 3], controls[:, 0])
 
 
+@functools.cache
+def _tiny_run(seed: int) -> PilcoResult:
+    """A :data:`TINY` run on the pendulum (shared by the tests that compare against one)."""
+    return run_pilco(pendulum(), TINY, seed=seed)
+
+
 def test_same_seed_same_policy_bit_for_bit() -> None:
-    a = run_pilco(pendulum(), TINY, seed=3)
+    a = _tiny_run(3)
     b = run_pilco(pendulum(), TINY, seed=3)
     c = run_pilco(pendulum(), TINY, seed=4)
     for key in a.params:
@@ -68,6 +76,29 @@ def test_same_seed_same_policy_bit_for_bit() -> None:
     assert a.costs != c.costs
     assert len(a.episodes) == 2 and a.episodes[0].random and not a.episodes[1].random
     assert np.isfinite(a.episodes[1].predicted_cost)
+
+
+def test_hooks_give_the_run_its_generator_start_episodes_and_stop() -> None:
+    """A run with the default hooks spelled out is the default run, bit for bit; an ``episode``
+    hook runs every episode, ``params`` is the start, and ``stop`` ends the run."""
+    system = pendulum()
+    plain = _tiny_run(3)
+    calls: list[bool] = []
+
+    def episode(sys_: System, n: int, g: np.random.Generator, policy: object, params: object) -> tuple:
+        calls.append(policy is None)
+        return rollout(sys_, n, g, policy, params)  # type: ignore[arg-type]
+
+    hooked = run_pilco(system, TINY, rng=np.random.default_rng(3), episode=episode, stop=lambda records: False)
+    assert calls == [True, False]
+    assert hooked.costs == plain.costs
+    for key in plain.params:
+        np.testing.assert_array_equal(np.asarray(hooked.params[key]), np.asarray(plain.params[key]))
+
+    start = RbfPolicy(n_basis=3).init(np.zeros(3), np.eye(3), 1, np.random.default_rng(0))
+    stopped = run_pilco(system, TINY, seed=3, params=start, stop=lambda records: len(records) == 1)
+    assert len(stopped.episodes) == 1 and stopped.model is None
+    assert all(np.array_equal(np.asarray(stopped.params[k]), np.asarray(start[k])) for k in start)
 
 
 def test_bad_input_names_the_argument(rng: np.random.Generator) -> None:

@@ -319,18 +319,34 @@ def test_closed_form_ik_needs_a_wam() -> None:
         assert info.value.argument == "robot"
 
 
-def test_fast_quaternion_angle_matches_scipy() -> None:
+def test_rotation_helpers_match_scipy() -> None:
+    """The hand-written rotation helpers against scipy's :class:`Rotation` (an independent
+    implementation). They stay hand-written: scipy's formulas differ in the last bits (up to
+    about 1e-15), and the collision bodies and orientation errors they compute are outputs."""
     from scipy.spatial.transform import Rotation
 
-    from clothfold.robot._geometry import quat_angle
-    from clothfold.robot._geometry import quat_angle_between as _angle_between
+    from clothfold.robot._geometry import (
+        matrix_to_quat,
+        quat_angle,
+        quat_angle_between,
+        quat_multiply,
+        quat_to_matrix,
+        rpy_to_matrix,
+    )
 
     rng = np.random.default_rng(17)
     for _ in range(200):
         a, b = Rotation.random(2, random_state=rng)
         ref = (a.inv() * b).magnitude()
-        assert _angle_between(a.as_quat(), b.as_quat()) == pytest.approx(ref, abs=1e-9)
+        assert quat_angle_between(a.as_quat(), b.as_quat()) == pytest.approx(ref, abs=1e-9)
         assert float(quat_angle(a.as_quat(), b.as_quat())) == pytest.approx(ref, abs=1e-9)
+        np.testing.assert_allclose(quat_to_matrix(a.as_quat()), a.as_matrix(), atol=1e-12)
+        product = quat_multiply(a.as_quat(), b.as_quat())
+        assert (Rotation.from_quat(product).inv() * (a * b)).magnitude() < 1e-9
+        rpy = rng.uniform(-np.pi, np.pi, 3)
+        np.testing.assert_allclose(rpy_to_matrix(rpy), Rotation.from_euler("xyz", rpy).as_matrix(), atol=1e-12)
+        q = matrix_to_quat(a.as_matrix())
+        assert (Rotation.from_quat(q).inv() * a).magnitude() < 1e-9 and np.linalg.norm(q) == pytest.approx(1.0)
 
 
 def test_a_path_that_crosses_the_hands_reports_arm_arm_collisions() -> None:

@@ -138,12 +138,17 @@ SLOW = {"shirt/fold_sleeve.py"}
 def test_example(script: str, args: tuple[str, ...], check: Check, tmp_path: Path) -> None:
     line = last_line(script, *(a.replace("{tmp}", str(tmp_path)) for a in args), timeout=1200)
     check(line, tmp_path)
+    _LAST[script] = line
+
+
+#: The last line of each example run above, for the determinism check.
+_LAST: dict[str, str] = {}
 
 
 def test_follow_path_is_deterministic(tmp_path: Path) -> None:
-    a = last_line("robot/follow_path.py", "--out", str(tmp_path / "a.png"))
-    b = last_line("robot/follow_path.py", "--out", str(tmp_path / "b.png"))
-    assert a == b
+    """A second run prints the same line (against the run above, or two runs when run alone)."""
+    first = _LAST.get("robot/follow_path.py") or last_line("robot/follow_path.py", "--out", str(tmp_path / "a.png"))
+    assert last_line("robot/follow_path.py", "--out", str(tmp_path / "b.png")) == first
 
 
 def test_every_example_has_a_case() -> None:

@@ -20,7 +20,8 @@ from threadpoolctl import threadpool_limits
 from clothfold.envs import cartpole
 from clothfold.learn._jax import jax, jnp
 from clothfold.learn.gp import GPConfig, fit_gp
-from clothfold.learn.pilco import Layout, _augment_moments, _task_cost, augment, rollout, transitions
+from clothfold.learn.pilco import Layout, _augment_moments, augment, rollout, transitions
+from clothfold.learn.pilco_cost import _task_cost
 from clothfold.learn.policies import RbfPolicy
 
 

@@ -1,6 +1,10 @@
 """Inverse kinematics of one frame: PyBullet's damped least squares, clamped to the joint
 limits and verified by forward kinematics, with random restarts while a target is not reached.
 
+The functions take a :class:`~clothfold.robot.kinematics.Robot` and work on its PyBullet body
+through the robot package's internal attributes (its joint indices and its state setter); the
+robot's methods :meth:`Robot.inverse` and :meth:`Robot.solve_arm` call them.
+
 Example:
     >>> import numpy as np
     >>> from clothfold.robot import Robot, baxter
@@ -172,6 +176,7 @@ def inverse(
     :attr:`IkConfig.restarts` random restarts per arm while the target is not reached.
 
     Args:
+        robot: the robot to solve for, with its settings :attr:`Robot.ik`.
         targets: ``(2, 3)`` grip positions, left then right.
         orientation: ``None`` (position only), ``"down"`` or quaternions ``(4,)``/``(2, 4)``.
         seed: ``(14,)`` starting configuration.

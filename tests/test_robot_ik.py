@@ -12,7 +12,7 @@ from clothfold.bodies import CollisionBody
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 from clothfold.robot import Robot, baxter, wam_torso
 from clothfold.robot._geometry import quat_to_matrix
-from clothfold.robot.trajectory import JointTrajectory, solve_trajectory
+from clothfold.robot.joint_trajectory import JointTrajectory, solve_trajectory
 
 MODELS = {"wam": wam_torso, "baxter": baxter}
 
@@ -319,18 +319,34 @@ def test_closed_form_ik_needs_a_wam() -> None:
         assert info.value.argument == "robot"
 
 
-def test_fast_quaternion_angle_matches_scipy() -> None:
+def test_rotation_helpers_match_scipy() -> None:
+    """The hand-written rotation helpers against scipy's :class:`Rotation` (an independent
+    implementation). They stay hand-written: scipy's formulas differ in the last bits (up to
+    about 1e-15), and the collision bodies and orientation errors they compute are outputs."""
     from scipy.spatial.transform import Rotation
 
-    from clothfold.robot._geometry import quat_angle
-    from clothfold.robot.kinematics import _angle_between
+    from clothfold.robot._geometry import (
+        matrix_to_quat,
+        quat_angle,
+        quat_angle_between,
+        quat_multiply,
+        quat_to_matrix,
+        rpy_to_matrix,
+    )
 
     rng = np.random.default_rng(17)
     for _ in range(200):
         a, b = Rotation.random(2, random_state=rng)
         ref = (a.inv() * b).magnitude()
-        assert _angle_between(a.as_quat(), b.as_quat()) == pytest.approx(ref, abs=1e-9)
+        assert quat_angle_between(a.as_quat(), b.as_quat()) == pytest.approx(ref, abs=1e-9)
         assert float(quat_angle(a.as_quat(), b.as_quat())) == pytest.approx(ref, abs=1e-9)
+        np.testing.assert_allclose(quat_to_matrix(a.as_quat()), a.as_matrix(), atol=1e-12)
+        product = quat_multiply(a.as_quat(), b.as_quat())
+        assert (Rotation.from_quat(product).inv() * (a * b)).magnitude() < 1e-9
+        rpy = rng.uniform(-np.pi, np.pi, 3)
+        np.testing.assert_allclose(rpy_to_matrix(rpy), Rotation.from_euler("xyz", rpy).as_matrix(), atol=1e-12)
+        q = matrix_to_quat(a.as_matrix())
+        assert (Rotation.from_quat(q).inv() * a).magnitude() < 1e-9 and np.linalg.norm(q) == pytest.approx(1.0)
 
 
 def test_a_path_that_crosses_the_hands_reports_arm_arm_collisions() -> None:
@@ -368,15 +384,19 @@ def test_zero_margin_queries_do_not_miss_shallow_box_overlaps() -> None:
         assert any(a == "left_hand" and b == "right_hand" for _, a, b in touching)
 
 
-def test_robot_method_is_the_function_and_render_draws_the_robot() -> None:
+def test_robot_methods_are_the_functions_and_render_draws_the_robot() -> None:
+    from clothfold.robot import collisions, ik, shapes
     from clothfold.robot.render import render_pose
 
     with Robot(baxter()) as robot:
-        times = np.linspace(0.0, 0.2, 13)
-        targets = np.tile(robot.forward(robot.neutral), (13, 1, 1))
-        a = robot.solve_trajectory(targets, times, orientation=None)
-        b = solve_trajectory(robot, targets, times, orientation=None)
-        assert np.array_equal(a.q, b.q)
+        goal = robot.forward(robot.neutral) + [0.0, 0.05, 0.0]
+        a, b = robot.inverse(goal), ik.inverse(robot, goal)
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+        q = np.tile(robot.neutral, (3, 1))
+        assert robot.collisions_along(q, 0.05) == collisions.collisions_along(robot, q, 0.05)
+        mine, theirs = robot.collision_shapes(), shapes.collision_shapes(robot.model)
+        assert [s.name for s in mine] == [s.name for s in theirs]
+        assert all(np.array_equal(s.local_pose, t.local_pose) for s, t in zip(mine, theirs, strict=True))
         image = render_pose(robot, robot.neutral, width=80, height=60)
         assert image.shape == (60, 80, 3) and image.dtype == np.uint8
         drawn = image.sum(axis=2) < 3 * 250

@@ -1,0 +1,155 @@
+"""``clothfold view RUN_OR_FILE``: a rerun recording of a towel run, a shirt run, a directory of
+demonstrations, one demonstration or a bare C3D capture, written beside it (or to ``--out``) and
+opened in the rerun viewer with ``--spawn``; ``--video`` also writes the 1280 × 720 video.
+
+What a path is, is read from what it holds: a ``.c3d`` file (a capture; with its ``.npz`` beside
+it, a demonstration), a ``demo_NNN.npz``, a directory with ``rollout_000.npz`` (a towel run),
+with ``summary.json`` holding ``final_controls`` (a shirt run) or with ``demo_*.npz`` (recorded
+demonstrations).
+
+:func:`add_view_command` adds the subcommand to the ``clothfold`` parser and
+:func:`add_rerun_argument` the ``--rerun FILE.rrd`` option to a subcommand that records as it
+runs, through :class:`clothfold.viz.rerun_log.RunRecorder`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any, Literal
+
+from clothfold.exceptions import InvalidArgumentError
+from clothfold.viz.replay import Replay
+from clothfold.viz.rerun_log import RunRecorder, import_rerun, log_replay
+
+__all__ = ["add_rerun_argument", "add_view_command", "kind_of", "replays_of", "view"]
+
+Kind = Literal["towel_run", "shirt_run", "demonstrations", "demonstration", "capture"]
+
+
+def kind_of(path: str | Path) -> Kind:
+    """What ``path`` holds (module docs); :class:`InvalidArgumentError` if nothing viewable."""
+    p = Path(path)
+    if p.is_file() and p.suffix == ".c3d":
+        return "demonstration" if p.with_suffix(".npz").exists() else "capture"
+    if p.is_file() and p.suffix == ".npz" and p.with_suffix(".c3d").exists():
+        return "demonstration"
+    if p.is_dir():
+        if (p / "rollout_000.npz").exists() and (p / "summary.json").exists():
+            return "towel_run"
+        if (p / "summary.json").exists() and "final_controls" in json.loads((p / "summary.json").read_text()):
+            return "shirt_run"
+        if any(p.glob("demo_*.npz")):
+            return "demonstrations"
+    raise InvalidArgumentError(
+        f"path: {p} is not a run directory, a demonstrations directory, a demonstration or a .c3d file", "path"
+    )
+
+
+def _towel_rollouts(run: Path, episodes: list[int] | None) -> tuple[list[int], list[dict[str, Any]]]:
+    records = json.loads((run / "summary.json").read_text())["rollouts"]
+    if episodes is None:
+        episodes = [max(range(len(records)), key=lambda i: records[i]["reward"])]
+    return episodes, records
+
+
+def replays_of(path: str | Path, episodes: list[int] | None = None, *, task: Any = None) -> list[Replay]:
+    """The replays :func:`view` records from ``path``: for a towel run its rollouts
+    ``episodes`` (default the best-rewarded), for demonstrations the demonstrations ``episodes``
+    in name order (default the first), else the one episode ``path`` holds."""
+    from clothfold.viz.shirt_replay import load_shirt_run
+    from clothfold.viz.towel_replay import load_c3d, load_demonstration, load_rollout
+
+    p = Path(path)
+    kind = kind_of(p)
+    if kind == "towel_run":
+        chosen, _ = _towel_rollouts(p, episodes)
+        return [load_rollout(p, k, task=task) for k in chosen]
+    if kind == "demonstrations":
+        files = sorted(p.glob("demo_*.npz"))
+        chosen = [0] if episodes is None else episodes
+        bad = [k for k in chosen if not 0 <= k < len(files)]
+        if bad:
+            raise InvalidArgumentError(f"episodes: the directory holds demonstrations 0..{len(files) - 1}", "episodes")
+        return [load_demonstration(files[k], task=task) for k in chosen]
+    if kind == "shirt_run":
+        return [load_shirt_run(p)]
+    if kind == "demonstration":
+        return [load_demonstration(p, task=task)]
+    return [load_c3d(p)]
+
+
+def _run_series(recorder: RunRecorder, path: Path, kind: Kind) -> None:
+    """A run's per-episode results on the ``episode`` timeline (reward, fold quality, E_m)."""
+    summary = json.loads((path / "summary.json").read_text())
+    if kind == "towel_run":
+        for r in summary["rollouts"]:
+            recorder.result(reward=r["reward"], fold_quality=r["fold_quality"], reachable=r.get("reachable", 1.0))
+    elif kind == "shirt_run":
+        for e in summary.get("E_m", []):
+            recorder.result(E_m=e)
+
+
+def view(
+    path: str | Path,
+    out: str | Path | None = None,
+    spawn: bool = False,
+    *,
+    episodes: list[int] | None = None,
+    video: bool = False,
+    task: Any = None,
+) -> Path:
+    """Writes a rerun recording of ``path`` (module docs) to ``out`` (default: beside it,
+    ``view.rrd`` in a directory or ``<name>.rrd`` beside a file) and returns its path. A single
+    episode goes under ``world``; several (``episodes``) under ``episodes/NNN``, one after another
+    on ``run_time``; a run's per-episode results go on the ``episode`` timeline. ``spawn``
+    opens it in the rerun viewer; ``video`` also writes ``<out>.mp4`` (or ``.gif``)."""
+    p = Path(path)
+    kind = kind_of(p)
+    target = Path(out) if out is not None else (p / "view.rrd" if p.is_dir() else p.with_suffix(".rrd"))
+    replays = replays_of(p, episodes, task=task)
+    with RunRecorder(target) as recorder:
+        if len(replays) == 1:
+            log_replay(recorder.stream, replays[0], "world")
+        else:
+            for replay in replays:
+                recorder.episode(replay, **replay.values)
+        if kind in ("towel_run", "shirt_run"):
+            _run_series(recorder, p, kind)
+    if video:
+        from clothfold.viz.video import write_video
+
+        for k, replay in enumerate(replays):
+            write_video(replay, target.with_name(target.stem + (f"_{k}" if len(replays) > 1 else "") + ".mp4"))
+    if spawn:
+        import_rerun()
+        subprocess.Popen([sys.executable, "-m", "rerun", str(target)])  # the viewer outlives this command
+    return target
+
+
+def _view_command(args: argparse.Namespace) -> int:
+    episodes = [int(k) for k in args.episodes.split(",")] if args.episodes else None
+    out = view(args.path, args.out, args.spawn, episodes=episodes, video=args.video)
+    print(f"wrote {out}")
+    return 0
+
+
+def add_view_command(subparsers: Any) -> argparse.ArgumentParser:
+    """Adds ``view`` to the ``clothfold`` command's subparsers (``func`` is set, as for the
+    other subcommands) and returns its parser."""
+    p = subparsers.add_parser("view", help="a rerun recording (.rrd) of a run, demonstrations or a C3D file")
+    p.add_argument("path", type=Path, help="run directory, demonstrations directory, demo_NNN.npz or .c3d")
+    p.add_argument("-o", "--out", type=Path, help="the .rrd to write (default: beside PATH)")
+    p.add_argument("--spawn", action="store_true", help="open it in the rerun viewer")
+    p.add_argument("--episodes", help="comma-separated rollouts or demonstrations (default: the best / the first)")
+    p.add_argument("--video", action="store_true", help="also write a 1280x720 video (MP4, or GIF without ffmpeg)")
+    p.set_defaults(func=_view_command)
+    return p
+
+
+def add_rerun_argument(parser: argparse.ArgumentParser) -> None:
+    """Adds ``--rerun FILE.rrd`` (record the run into a rerun recording as it runs)."""
+    parser.add_argument("--rerun", type=Path, metavar="FILE.rrd", help="record the run into a rerun recording")

@@ -123,19 +123,37 @@ def _ring_triangles(n_rings: int, segments: int) -> NDArray[np.int64]:
     return tri.astype(np.int64)
 
 
+def _box_mesh(half: Sequence[float], max_edge: float | None) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Each face of a box as a grid of cells no longer than ``max_edge`` (one cell if ``None``):
+    small faces let a painter's-algorithm renderer order the box against what lies on it."""
+    h = np.asarray(half, dtype=np.float64)
+    verts, tris = [], []
+    for a in range(3):
+        for sign in (1.0, -1.0):
+            u, v = ((a + 1) % 3, (a + 2) % 3) if sign > 0 else ((a + 2) % 3, (a + 1) % 3)  # u x v = sign e_a
+            nu, nv = (1, 1) if max_edge is None else (max(1, int(np.ceil(2 * h[i] / max_edge))) for i in (u, v))
+            gu, gv = np.meshgrid(np.linspace(-h[u], h[u], nu + 1), np.linspace(-h[v], h[v], nv + 1), indexing="ij")
+            face = np.zeros((gu.size, 3))
+            face[:, a], face[:, u], face[:, v] = sign * h[a], gu.ravel(), gv.ravel()
+            i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
+            c = (i * (nv + 1) + j).ravel() + sum(len(f) for f in verts)
+            tris += [np.stack([c, c + nv + 1, c + nv + 2], 1), np.stack([c, c + nv + 2, c + 1], 1)]
+            verts.append(face)
+    return np.concatenate(verts), np.concatenate(tris).astype(np.int64)
+
+
 def primitive_mesh(
-    kind: str, size: Sequence[float], segments: int = 12
+    kind: str, size: Sequence[float], segments: int = 12, max_edge: float | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """A closed triangle mesh ``(vertices (V, 3), triangles (F, 3))`` of a primitive in its own
-    frame, faces counter-clockwise seen from outside. ``segments`` vertices go round a circle."""
+    frame, faces counter-clockwise seen from outside. ``segments`` vertices go round a circle;
+    a box's faces are split into cells no longer than ``max_edge`` (m) when it is given."""
     if not (isinstance(segments, int) and segments >= 4):
         raise InvalidArgumentError(f"segments: must be an int >= 4, got {segments!r}", "segments")
+    if max_edge is not None and not (np.isfinite(max_edge) and max_edge > 0):
+        raise InvalidArgumentError(f"max_edge: must be > 0, got {max_edge!r}", "max_edge")
     if kind == "box":
-        hx, hy, hz = (float(s) for s in size)
-        v = np.array([[x, y, z] for x in (-hx, hx) for y in (-hy, hy) for z in (-hz, hz)])
-        quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-        tri = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))], dtype=np.int64)
-        return v, tri
+        return _box_mesh(size, max_edge)
     if kind not in ("capsule", "sphere"):
         raise InvalidArgumentError(f"kind: must be capsule, box or sphere, got {kind!r}", "kind")
     radius = float(size[0])

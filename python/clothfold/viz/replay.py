@@ -57,6 +57,7 @@ class Replay:
         series: per-frame time series, name -> ``(T,)`` (e.g. each arm's IK error).
         values: the episode's scalar results (reward, fold quality), name -> value.
         report: a text report (the IK's, the cleaning's).
+        camera: the video's view, (elevation, azimuth) in degrees.
     """
 
     name: str
@@ -77,6 +78,7 @@ class Replay:
     series: Mapping[str, NDArray[np.float64]] = field(default_factory=dict, repr=False)
     values: Mapping[str, float] = field(default_factory=dict)
     report: str = ""
+    camera: tuple[float, float] = (16.0, -72.0)
 
     def __post_init__(self) -> None:
         t = np.asarray(self.times, dtype=np.float64)

@@ -76,6 +76,7 @@ def replay_shirt_episode(task: Any, controls: ArrayLike, *, name: str = "shirt e
         obstacles=scene_obstacles(task.scene.scene),
         series={"tracked_marker_to_goal_m": distance},
         values={"E_m": e_m},
+        camera=(14.0, -28.0),
         report=f"{name}: {len(u)} moves, E_m {e_m:.4f} m (tracked marker to its goal at the end)",
     )
 

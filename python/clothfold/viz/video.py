@@ -6,8 +6,8 @@ shading under a fixed light), the robot's collision primitives placed by its lin
 table and other obstacles, the grippers' target (red, dashed) and achieved (green) paths, the
 true markers (black), the cleaned markers coloured by the cleaning's method and the ghost
 points (red crosses); beside it, the replay's time series with a cursor at the current time.
-All surfaces go into one polygon collection, so matplotlib's depth sort orders cloth and robot
-against each other.
+The cloth and the robot go into one polygon collection, so matplotlib's depth sort orders them
+against each other; the fixed obstacles are drawn beneath them, the markers and paths above.
 """
 
 from __future__ import annotations
@@ -86,16 +86,19 @@ class _Scene:
         self.replay = replay
         self.meshes = {}
         for prim, _ in replay.primitive_poses(0):
-            self.meshes[prim.name] = primitive_mesh(prim.kind, prim.size, segments)
+            self.meshes[prim.name] = primitive_mesh(prim.kind, prim.size, segments, max_edge=0.12)
 
-    def polygons(self, k: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def polygons(self, k: int, fixed: bool = False) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The moving surfaces at frame ``k`` (cloth and robot), or with ``fixed`` the obstacles."""
         rp = self.replay
         verts, colours = [], []
-        if rp.positions is not None and rp.triangles is not None:
+        if not fixed and rp.positions is not None and rp.triangles is not None:
             p, n = _faces(rp.positions[k], np.asarray(rp.triangles))
             verts.append(p)
             colours.append(_shade(n, _CLOTH_RGB, two_sided=True))
         for prim, pose in rp.primitive_poses(k):
+            if (prim.link == "") != fixed:
+                continue
             v, tri = self.meshes[prim.name]
             p, n = _faces(transform_points(pose, v), tri)
             verts.append(p)
@@ -110,6 +113,7 @@ class _Scene:
         pts = [a.reshape(-1, 3) for a in (rp.positions, rp.targets, rp.achieved, rp.markers) if a is not None]
         for k in np.unique(np.linspace(0, rp.n_frames - 1, 12).astype(int)):
             pts.append(self.polygons(int(k))[0].reshape(-1, 3))
+        pts.append(self.polygons(0, fixed=True)[0].reshape(-1, 3))
         if rp.cleaned is not None:
             pts.append(rp.cleaned.reshape(-1, 3))
         allp = np.concatenate(pts) if pts else np.zeros((1, 3))
@@ -138,13 +142,13 @@ def write_video(
     size: tuple[int, int] = (1280, 720),
     fps: float = 24.0,
     format: Format = "auto",
-    view: tuple[float, float] = (16.0, -72.0),
+    view: tuple[float, float] | None = None,
     segments: int = 8,
 ) -> VideoResult:
     """Writes a video of ``replay`` to ``path`` (module docs). ``format="auto"`` writes MP4
     where ffmpeg is installed and GIF otherwise (the suffix of ``path`` is changed to match);
     ``"mp4"`` without ffmpeg is an error. ``size`` is (width, height) in pixels, ``view`` the
-    camera's (elevation, azimuth) in degrees."""
+    camera's (elevation, azimuth) in degrees (default: the replay's :attr:`Replay.camera`)."""
     if not isinstance(replay, Replay):
         raise InvalidArgumentError(f"replay: expected a Replay, got {type(replay).__name__}", "replay")
     if format not in ("auto", "mp4", "gif"):
@@ -170,22 +174,37 @@ def write_video(
     ax.set(xlim=(centre[0] - half[0], centre[0] + half[0]), ylim=(centre[1] - half[1], centre[1] + half[1]))
     ax.set(zlim=(centre[2] - half[2], centre[2] + half[2]), xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
     ax.set_box_aspect(tuple(half))
-    ax.view_init(elev=view[0], azim=view[1])
+    elev, azim = replay.camera if view is None else view
+    ax.view_init(elev=elev, azim=azim)
     ax.tick_params(labelsize=7)
-    surfaces = Poly3DCollection(np.zeros((0, 3, 3)), linewidths=0.1, edgecolors=(0, 0, 0, 0.15))
+    # Drawn in this order (obstacles, then cloth and robot depth-sorted together, then markers and
+    # paths): a cloth lying on the table or the chest pad is never hidden by it.
+    ax.computed_zorder = False
+    verts, colours = scene.polygons(0, fixed=True)
+    fixed = Poly3DCollection(verts, facecolors=colours, linewidths=0.1, edgecolors=(0, 0, 0, 0.15), zorder=1)
+    ax.add_collection3d(fixed)
+    surfaces = Poly3DCollection(np.zeros((0, 3, 3)), linewidths=0.1, edgecolors=(0, 0, 0, 0.15), zorder=2)
     ax.add_collection3d(surfaces)
     for kind_name, style in (("targets", "r--"), ("achieved", "g-")):
         path_k = getattr(replay, kind_name)
         if path_k is not None:
             for j in range(path_k.shape[1]):
-                ax.plot(*path_k[:, j].T, style, lw=0.8)
-    dots = {
-        "true": ax.plot([], [], [], "k.", ms=3, label="true markers")[0],
-        "ghost": ax.plot([], [], [], "rx", ms=6, label="ghost points")[0],
-        "grip": ax.plot([], [], [], "o", color="tab:green", ms=6, label="grippers")[0],
-    }
-    cleaned = ax.scatter([], [], [], s=12, depthshade=False, label="cleaned (colour: method)")
-    ax.legend(loc="upper left", fontsize=8)
+                ax.plot(*path_k[:, j].T, style, lw=0.8, zorder=3)
+    grips = replay.achieved if replay.achieved is not None else replay.targets
+    dots = {}
+    for key, data, style, label in (
+        ("true", replay.markers, ".", "true markers"),
+        ("ghost", replay.ghosts, "x", "ghost points"),
+        ("grip", grips, "o", "grippers (achieved)" if replay.achieved is not None else "hands"),
+    ):
+        if data is not None:
+            colour = {"true": "k", "ghost": "red", "grip": "tab:green"}[key]
+            dots[key] = ax.plot([], [], [], style, color=colour, ms=6 if key != "true" else 3, label=label, zorder=4)[0]
+    cleaned = None
+    if replay.cleaned is not None:
+        cleaned = ax.scatter([], [], [], s=12, depthshade=False, label="cleaned markers (orange: rebuilt)", zorder=4)
+    if dots or cleaned is not None:
+        ax.legend(loc="upper left", fontsize=8)
     title = fig.suptitle("", fontsize=12)
     frames = frame_indices(replay.times, fps)
     values = ", ".join(f"{k} {v:.3f}" for k, v in replay.values.items())

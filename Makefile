@@ -12,6 +12,7 @@ export PATH := $(abspath $(BIN)):$(PATH)
 
 DEPS_STAMP  := $(VENV)/.deps
 BENCH_STAMP := $(VENV)/.bench-deps
+VIZ_STAMP   := $(VENV)/.viz-deps
 BUILD_STAMP := $(VENV)/.build
 RUST_SOURCES := $(shell find rust -name '*.rs' -o -name Cargo.toml) Cargo.toml Cargo.lock
 
@@ -38,7 +39,15 @@ demo: build
 rust-test:
 	cargo test --locked --release
 
-py-test: build
+# The [viz] extra (rerun-sdk, a large wheel) for the recording tests; ffmpeg for the MP4 test
+# (without it videos are GIFs and that test is skipped).
+$(VIZ_STAMP): $(DEPS_STAMP)
+	$(PY) -m pip install -q -c constraints.txt rerun-sdk
+	command -v ffmpeg >/dev/null 2>&1 || apt-get install -y -qq ffmpeg >/dev/null 2>&1 \
+		|| echo "ffmpeg not installed: videos are written as GIF and the MP4 test is skipped"
+	touch $@
+
+py-test: build $(VIZ_STAMP)
 	$(PY) -m pytest -q; status=$$?; \
 	if [ $$status -eq 5 ]; then echo "pytest collected no tests"; exit 1; fi; exit $$status
 

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from clothfold.exceptions import ClothfoldError, InvalidArgumentError, ShapeError
-from clothfold.mocap import METHOD_NAMES, write_c3d
+from clothfold.mocap import METHOD_NAMES, Recording, write_c3d
 from clothfold.robot import Robot, wam_torso
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.rollout import execute
@@ -147,6 +147,43 @@ def test_run_recorder_places_episodes_one_after_another(rollout_replay, tmp_path
     assert any("Clear:is_recursive" in b.schema.names for b in batches["episodes/000"])
     with pytest.raises(ClothfoldError, match="closed"):
         rec.episode(replay)
+
+
+def test_rollouts_logged_as_a_run_goes(tmp_path):
+    from clothfold.viz import log_rollout
+
+    finals = np.random.default_rng(1).normal(size=(2, 28, 3)) * 0.2 + [0.5, 0.0, 0.8]
+    with Robot(wam_torso()) as robot, RunRecorder(tmp_path / "live.rrd") as rec:
+        rewards = []
+        for k, duration in enumerate((0.3, 0.4)):
+            r = execute(SMALL, robot, short_action(SMALL, duration), finals, rng=np.random.default_rng(k))
+            assert log_rollout(rec, r, task=SMALL, robot=robot, phase="explore", capture_seed=None) == k
+            rewards.append([r.reward])
+    rows, batches = read_back(tmp_path / "live.rrd")
+    assert column(batches["run/reward"], "Scalars:scalars") == rewards
+    assert rows["episodes/001/cloth"] == round(0.4 * SMALL.frame_rate) + 1 + 1
+    assert "episodes/001/markers/captured" not in batches
+    assert "explore rollout 1" in column(batches["episodes/001/summary"], "TextDocument:text")[0][0]
+
+
+def test_view_command_wires_into_a_parser(rollout_replay, tmp_path, capsys):
+    import argparse
+
+    from clothfold.viz import add_rerun_argument, add_view_command
+
+    r, _, _ = rollout_replay
+    write_c3d(tmp_path / "take.c3d", Recording(r.times, r.markers))
+    parser = argparse.ArgumentParser(prog="clothfold")
+    add_view_command(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["view", str(tmp_path / "take.c3d"), "--out", str(tmp_path / "out.rrd")])
+    assert args.func(args) == 0
+    assert "out.rrd" in capsys.readouterr().out and (tmp_path / "out.rrd").stat().st_size > 0
+    bad = parser.parse_args(["view", str(tmp_path / "take.c3d"), "--episodes", "one"])
+    with pytest.raises(InvalidArgumentError, match="episodes"):
+        bad.func(bad)
+    learn = argparse.ArgumentParser()
+    add_rerun_argument(learn)
+    assert learn.parse_args(["--rerun", "x.rrd"]).rerun == Path("x.rrd")
 
 
 def test_view_of_a_c3d_capture(rollout_replay, tmp_path):

@@ -14,7 +14,7 @@ from clothfold.viz.rerun_log import RunRecorder, log_replay
 from clothfold.viz.shirt_replay import load_shirt_run, replay_shirt_episode
 from clothfold.viz.towel import components_figure, regressors_figure, rewards_figure, rollout_animation
 from clothfold.viz.towel_demo import finishing_replay, write_demo_video
-from clothfold.viz.towel_replay import load_c3d, load_demonstration, load_rollout, replay_rollout
+from clothfold.viz.towel_replay import load_c3d, load_demonstration, load_rollout, log_rollout, replay_rollout
 from clothfold.viz.video import VideoResult, ffmpeg_available, write_video
 from clothfold.viz.view import add_rerun_argument, add_view_command, view
 
@@ -36,6 +36,7 @@ __all__ = [
     "load_rollout",
     "load_shirt_run",
     "log_replay",
+    "log_rollout",
     "primitive_mesh",
     "regressors_figure",
     "replay_rollout",

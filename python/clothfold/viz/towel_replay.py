@@ -28,7 +28,15 @@ from clothfold.mocap.recording import Recording
 from clothfold.viz.primitives import Primitive, robot_primitives
 from clothfold.viz.replay import Replay
 
-__all__ = ["cleaned_view", "load_c3d", "load_demonstration", "load_rollout", "replay_rollout", "table_primitive"]
+__all__ = [
+    "cleaned_view",
+    "load_c3d",
+    "load_demonstration",
+    "load_rollout",
+    "log_rollout",
+    "replay_rollout",
+    "table_primitive",
+]
 
 #: Table thickness drawn below its top, m (the simulator's table is a top surface).
 TABLE_THICKNESS = 0.04
@@ -111,6 +119,19 @@ def replay_rollout(
         values={"reward": float(rollout.reward), "fold_quality": float(rollout.fold_quality), **(values or {})},
         report=traj.report(),
         **fields,
+    )
+
+
+def log_rollout(
+    recorder: Any, rollout: Any, *, task: Any, robot: Any, phase: str = "", capture_seed: int | None = 0
+) -> int:
+    """Logs an executed rollout into a :class:`clothfold.viz.RunRecorder` as a run goes (the
+    per-rollout call of ``towel learn --rerun``): its replay, reward, fold quality and reach.
+    Returns its episode index."""
+    name = f"{phase} rollout {recorder.episodes}".strip()
+    replay = replay_rollout(rollout, task=task, robot=robot, name=name, capture_seed=capture_seed)
+    return recorder.episode(
+        replay, reward=rollout.reward, fold_quality=rollout.fold_quality, reachable=rollout.reachable_fraction
     )
 
 

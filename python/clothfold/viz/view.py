@@ -49,32 +49,35 @@ def kind_of(path: str | Path) -> Kind:
     )
 
 
-def _towel_rollouts(run: Path, episodes: list[int] | None) -> tuple[list[int], list[dict[str, Any]]]:
-    records = json.loads((run / "summary.json").read_text())["rollouts"]
-    if episodes is None:
-        episodes = [max(range(len(records)), key=lambda i: records[i]["reward"])]
-    return episodes, records
+Episodes = list[int] | Literal["all"] | None
 
 
-def replays_of(path: str | Path, episodes: list[int] | None = None, *, task: Any = None) -> list[Replay]:
+def _chosen(episodes: Episodes, n: int, default: int, what: str) -> list[int]:
+    """The episode indices asked for, checked against ``n`` available."""
+    chosen = list(range(n)) if episodes == "all" else [default] if episodes is None else list(episodes)
+    bad = [k for k in chosen if not (isinstance(k, int) and 0 <= k < n)]
+    if bad or not chosen:
+        raise InvalidArgumentError(f"episodes: the {what} has 0..{n - 1}, got {episodes!r}", "episodes")
+    return chosen
+
+
+def replays_of(path: str | Path, episodes: Episodes = None, *, task: Any = None) -> list[Replay]:
     """The replays :func:`view` records from ``path``: for a towel run its rollouts
-    ``episodes`` (default the best-rewarded), for demonstrations the demonstrations ``episodes``
-    in name order (default the first), else the one episode ``path`` holds."""
+    ``episodes`` (default the best-rewarded; ``"all"``), for demonstrations the demonstrations
+    ``episodes`` in name order (default the first; ``"all"``), else the one episode ``path``
+    holds."""
     from clothfold.viz.shirt_replay import load_shirt_run
     from clothfold.viz.towel_replay import load_c3d, load_demonstration, load_rollout
 
     p = Path(path)
     kind = kind_of(p)
     if kind == "towel_run":
-        chosen, _ = _towel_rollouts(p, episodes)
-        return [load_rollout(p, k, task=task) for k in chosen]
+        records = json.loads((p / "summary.json").read_text())["rollouts"]
+        best = max(range(len(records)), key=lambda i: records[i]["reward"])
+        return [load_rollout(p, k, task=task) for k in _chosen(episodes, len(records), best, "run")]
     if kind == "demonstrations":
         files = sorted(p.glob("demo_*.npz"))
-        chosen = [0] if episodes is None else episodes
-        bad = [k for k in chosen if not 0 <= k < len(files)]
-        if bad:
-            raise InvalidArgumentError(f"episodes: the directory holds demonstrations 0..{len(files) - 1}", "episodes")
-        return [load_demonstration(files[k], task=task) for k in chosen]
+        return [load_demonstration(files[k], task=task) for k in _chosen(episodes, len(files), 0, "directory")]
     if kind == "shirt_run":
         return [load_shirt_run(p)]
     if kind == "demonstration":
@@ -98,7 +101,7 @@ def view(
     out: str | Path | None = None,
     spawn: bool = False,
     *,
-    episodes: list[int] | None = None,
+    episodes: Episodes = None,
     video: bool = False,
     task: Any = None,
 ) -> Path:
@@ -131,7 +134,16 @@ def view(
 
 
 def _view_command(args: argparse.Namespace) -> int:
-    episodes = [int(k) for k in args.episodes.split(",")] if args.episodes else None
+    episodes: Episodes = None
+    if args.episodes == "all":
+        episodes = "all"
+    elif args.episodes:
+        try:
+            episodes = [int(k) for k in args.episodes.split(",")]
+        except ValueError as exc:
+            raise InvalidArgumentError(
+                f"episodes: expected 'all' or numbers like 0,3, got {args.episodes!r}", "episodes"
+            ) from exc
     out = view(args.path, args.out, args.spawn, episodes=episodes, video=args.video)
     print(f"wrote {out}")
     return 0
@@ -144,7 +156,7 @@ def add_view_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("path", type=Path, help="run directory, demonstrations directory, demo_NNN.npz or .c3d")
     p.add_argument("-o", "--out", type=Path, help="the .rrd to write (default: beside PATH)")
     p.add_argument("--spawn", action="store_true", help="open it in the rerun viewer")
-    p.add_argument("--episodes", help="comma-separated rollouts or demonstrations (default: the best / the first)")
+    p.add_argument("--episodes", help="rollouts or demonstrations: 0,3 or all (default: the best / the first)")
     p.add_argument("--video", action="store_true", help="also write a 1280x720 video (MP4, or GIF without ffmpeg)")
     p.set_defaults(func=_view_command)
     return p

@@ -14,7 +14,14 @@ from clothfold.viz.rerun_log import RunRecorder, log_replay
 from clothfold.viz.shirt_replay import load_shirt_run, replay_shirt_episode
 from clothfold.viz.towel import components_figure, regressors_figure, rewards_figure, rollout_animation
 from clothfold.viz.towel_demo import finishing_replay, write_demo_video
-from clothfold.viz.towel_replay import load_c3d, load_demonstration, load_rollout, log_rollout, replay_rollout
+from clothfold.viz.towel_replay import (
+    load_c3d,
+    load_demonstration,
+    load_rollout,
+    log_rollout,
+    replay_rollout,
+    table_primitive,
+)
 from clothfold.viz.video import VideoResult, ffmpeg_available, write_video
 from clothfold.viz.view import add_rerun_argument, add_view_command, view
 
@@ -44,6 +51,7 @@ __all__ = [
     "rewards_figure",
     "robot_primitives",
     "rollout_animation",
+    "table_primitive",
     "view",
     "write_demo_video",
     "write_video",

@@ -64,10 +64,18 @@ def finishing_replay(rollout: Any, finish: Any, *, task: Any, robot: Any, name: 
 
 
 def write_demo_video(
-    rollout: Any, finish: Any, path: str | Path, *, task: Any, robot: Any = None, name: str = "best rollout"
+    rollout: Any,
+    finish: Any,
+    path: str | Path,
+    *,
+    task: Any,
+    robot: Any = None,
+    name: str = "best rollout",
+    **options: Any,
 ) -> VideoResult:
     """Writes the 1280 × 720 video of a rollout and its finishing motion (MP4, or GIF without
-    ffmpeg); opens its own robot when ``robot`` is ``None``."""
+    ffmpeg; ``options`` go to :func:`clothfold.viz.write_video`); opens its own robot when
+    ``robot`` is ``None``."""
     if robot is None:
         from clothfold.robot import Robot, wam_torso
 
@@ -75,4 +83,4 @@ def write_demo_video(
             replay = finishing_replay(rollout, finish, task=task, robot=own, name=name)
     else:
         replay = finishing_replay(rollout, finish, task=task, robot=robot, name=name)
-    return write_video(replay, path)
+    return write_video(replay, path, **options)

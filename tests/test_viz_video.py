@@ -128,8 +128,10 @@ def test_frame_indices_sample_the_latest_frame(dt, n, fps, start):
     assert np.all((nxt == k) | (times[nxt] > at - 1e-9))
 
 
+@pytest.mark.slow
 def test_record_rollout_example(tmp_path):
-    """The example runs as a script (small frames, few of them) and ends with its summary line."""
+    """The example runs as a script (small frames, few of them) and ends with its summary line
+    (slow: two 4-5 s swings of the full towel, the robot's IK and the finishing motion)."""
     import re
     import sys
     from pathlib import Path

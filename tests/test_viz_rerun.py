@@ -71,12 +71,10 @@ def column(batches: list, name: str) -> list:
 
 def test_rollout_recording_holds_every_entity_and_frame(rollout_replay, tmp_path):
     r, replay, links = rollout_replay
-    stream = rr.RecordingStream("clothfold_test")
-    stream.save(str(tmp_path / "one.rrd"))
-    log_replay(stream, replay)
-    stream.flush()
-    stream.disconnect()
+    with RunRecorder(tmp_path / "one.rrd") as rec:
+        log_replay(rec.stream, replay)
     rows, batches = read_back(tmp_path / "one.rrd")
+    assert not any("log_time" in b.schema.names for bs in batches.values() for b in bs)  # no wall clock
     t = replay.n_frames
     assert t == r.times.size > 40
     for entity in (
@@ -289,7 +287,16 @@ def test_view_of_a_towel_run_replays_its_rollouts_exactly(towel_run):
     out = view(run, task=SMALL)
     rows, batches = read_back(out)
     assert rows["world/cloth"] == rows["world/robot/left_link4"] > 100
-    assert len(column(batches["run/reward"], "Scalars:scalars")) == len(summary["rollouts"])
+    rewards = [[r["reward"]] for r in summary["rollouts"]]
+    assert column(batches["run/reward"], "Scalars:scalars") == rewards
+    every = view(run, run / "all.rrd", episodes="all", task=SMALL)
+    rows, batches = read_back(every)
+    assert column(batches["run/reward"], "Scalars:scalars") == rewards  # once per rollout
+    steps = sorted(v for b in batches["run/reward"] for v in b.column("episode").to_pylist())
+    assert steps == list(range(len(rewards)))
+    for k in range(len(rewards)):
+        n = np.load(run / f"rollout_{k:03d}.npz")["achieved"].shape[0]
+        assert rows[f"episodes/{k:03d}/cloth"] == n + 1
 
 
 def test_view_of_demonstrations(towel_run):
@@ -323,3 +330,20 @@ def test_shirt_episode_replay_records_the_shirt(tmp_path):
     assert "world/obstacles/chest_pad" in batches
     with pytest.raises(InvalidArgumentError, match="controls"):
         replay_shirt_episode(task, np.zeros((1, 3)))
+    # A run directory as `clothfold shirt learn` writes it: its last episode is played again.
+    run = tmp_path / "pilco-0"
+    run.mkdir()
+    c = task.config
+    summary = {
+        "method": "pilco",
+        "episodes": 3,
+        "E_m": [0.3, 0.2, replay.values["E_m"]],
+        "final_E_m": replay.values["E_m"],
+        "final_controls": teacher_controls(c)[:1].tolist(),
+        "settings": {"task": {"n_moves": c.n_moves, "step_seconds": c.step_seconds, "grid_step": c.grid_step}},
+    }
+    (run / "summary.json").write_text(json.dumps(summary))
+    rows, batches = read_back(view(run))
+    assert rows["world/cloth"] == replay.n_frames
+    assert column(batches["run/E_m"], "Scalars:scalars") == [[e] for e in summary["E_m"]]
+    assert f"E_m {replay.values['E_m']:.4f} m" in column(batches["world/summary"], "TextDocument:text")[0][0]

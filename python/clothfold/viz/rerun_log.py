@@ -232,15 +232,21 @@ class RunRecorder:
             self.stream.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink())
         else:
             self.stream.save(str(self.path))
+        # Only the timelines logged here: no wall-clock log_time or log_tick columns.
+        self.stream.set_log_time_enabled(False)
+        self.stream.set_log_tick_enabled(False)
         self.episodes = 0
         self.run_time = 0.0
         self._closed = False
 
-    def episode(self, replay: Replay | None = None, **results: float) -> int:
-        """Logs one episode: its replay (under ``episodes/{index:03d}``) and its results
-        (``run/{name}``). Returns the episode's index."""
+    def episode(self, replay: Replay | None = None, *, index: int | None = None, **results: float) -> int:
+        """Logs one episode: its replay (under ``episodes/{index:03d}``, after the episodes
+        logged before it on ``run_time``) and its results (``run/{name}`` at ``episode = index``).
+        ``index`` defaults to one past the highest so far. Returns the episode's index."""
         self._check_open()
-        k = self.episodes
+        k = self.episodes if index is None else index
+        if isinstance(k, bool) or not isinstance(k, int) or k < 0:
+            raise InvalidArgumentError(f"index: must be an int >= 0, got {index!r}", "index")
         start = self.run_time
         if replay is not None:
             log_replay(self.stream, replay, f"episodes/{k:03d}", offset=start)
@@ -249,12 +255,12 @@ class RunRecorder:
             self.stream.set_time("run_time", duration=self.run_time)
             self.stream.log(f"episodes/{k:03d}", self._rr.Clear(recursive=True))
         self._results(k, start, results)
-        self.episodes += 1
+        self.episodes = max(self.episodes, k + 1)
         return k
 
-    def result(self, **results: float) -> int:
+    def result(self, *, index: int | None = None, **results: float) -> int:
         """Logs one episode's results alone (no replay). Returns the episode's index."""
-        return self.episode(None, **results)
+        return self.episode(None, index=index, **results)
 
     def _results(self, k: int, at: float, results: Mapping[str, float]) -> None:
         for name, value in results.items():

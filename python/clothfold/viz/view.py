@@ -61,11 +61,11 @@ def _chosen(episodes: Episodes, n: int, default: int, what: str) -> list[int]:
     return chosen
 
 
-def replays_of(path: str | Path, episodes: Episodes = None, *, task: Any = None) -> list[Replay]:
-    """The replays :func:`view` records from ``path``: for a towel run its rollouts
-    ``episodes`` (default the best-rewarded; ``"all"``), for demonstrations the demonstrations
-    ``episodes`` in name order (default the first; ``"all"``), else the one episode ``path``
-    holds."""
+def replays_of(path: str | Path, episodes: Episodes = None, *, task: Any = None) -> list[tuple[int, Replay]]:
+    """The replays :func:`view` records from ``path``, each with its index: for a towel run its
+    rollouts ``episodes`` (default the best-rewarded; ``"all"``), for demonstrations the
+    demonstrations ``episodes`` in name order (default the first; ``"all"``), else the one
+    episode ``path`` holds (index 0)."""
     from clothfold.viz.shirt_replay import load_shirt_run
     from clothfold.viz.towel_replay import load_c3d, load_demonstration, load_rollout
 
@@ -74,26 +74,27 @@ def replays_of(path: str | Path, episodes: Episodes = None, *, task: Any = None)
     if kind == "towel_run":
         records = json.loads((p / "summary.json").read_text())["rollouts"]
         best = max(range(len(records)), key=lambda i: records[i]["reward"])
-        return [load_rollout(p, k, task=task) for k in _chosen(episodes, len(records), best, "run")]
+        return [(k, load_rollout(p, k, task=task)) for k in _chosen(episodes, len(records), best, "run")]
     if kind == "demonstrations":
         files = sorted(p.glob("demo_*.npz"))
-        return [load_demonstration(files[k], task=task) for k in _chosen(episodes, len(files), 0, "directory")]
+        chosen = _chosen(episodes, len(files), 0, "directory")
+        return [(k, load_demonstration(files[k], task=task)) for k in chosen]
     if kind == "shirt_run":
-        return [load_shirt_run(p)]
+        return [(0, load_shirt_run(p))]
     if kind == "demonstration":
-        return [load_demonstration(p, task=task)]
-    return [load_c3d(p)]
+        return [(0, load_demonstration(p, task=task))]
+    return [(0, load_c3d(p))]
 
 
 def _run_series(recorder: RunRecorder, path: Path, kind: Kind) -> None:
     """A run's per-episode results on the ``episode`` timeline (reward, fold quality, E_m)."""
     summary = json.loads((path / "summary.json").read_text())
     if kind == "towel_run":
-        for r in summary["rollouts"]:
-            recorder.result(reward=r["reward"], fold_quality=r["fold_quality"], reachable=r.get("reachable", 1.0))
+        for k, r in enumerate(summary["rollouts"]):
+            recorder.result(index=k, reward=r["reward"], fold_quality=r["fold_quality"], reachable=r["reachable"])
     elif kind == "shirt_run":
-        for e in summary.get("E_m", []):
-            recorder.result(E_m=e)
+        for k, e in enumerate(summary.get("E_m", [])):
+            recorder.result(index=k, E_m=e)
 
 
 def view(
@@ -114,19 +115,20 @@ def view(
     kind = kind_of(p)
     target = Path(out) if out is not None else (p / "view.rrd" if p.is_dir() else p.with_suffix(".rrd"))
     replays = replays_of(p, episodes, task=task)
+    run = kind in ("towel_run", "shirt_run")
     with RunRecorder(target) as recorder:
-        if len(replays) == 1:
-            log_replay(recorder.stream, replays[0], "world")
-        else:
-            for replay in replays:
-                recorder.episode(replay, **replay.values)
-        if kind in ("towel_run", "shirt_run"):
+        if run:
             _run_series(recorder, p, kind)
+        if len(replays) == 1:
+            log_replay(recorder.stream, replays[0][1], "world")
+        else:
+            for k, replay in replays:  # a run's results are logged above, a demonstration's here
+                recorder.episode(replay, index=k, **({} if run else replay.values))
     if video:
         from clothfold.viz.video import write_video
 
-        for k, replay in enumerate(replays):
-            write_video(replay, target.with_name(target.stem + (f"_{k}" if len(replays) > 1 else "") + ".mp4"))
+        for k, replay in replays:
+            write_video(replay, target.with_name(target.stem + (f"_{k:03d}" if len(replays) > 1 else "") + ".mp4"))
     if spawn:
         import_rerun()
         subprocess.Popen([sys.executable, "-m", "rerun", str(target)])  # the viewer outlives this command

@@ -227,8 +227,8 @@ class RunRecorder:
         rr = import_rerun()
         self._rr = rr
         self.stream = rr.RecordingStream(application_id)
-        if spawn:
-            self.stream.spawn()
+        if spawn:  # a viewer of its own, streamed to live, and the file as well
+            self.stream.spawn(connect=False)
             self.stream.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink())
         else:
             self.stream.save(str(self.path))

@@ -180,7 +180,11 @@ def load_rollout(
         link_poses=motion.link_poses,
         robot=prims,
         obstacles=(table_primitive(task),),
-        series={"ik_error_left_m": error[:, 0], "ik_error_right_m": error[:, 1]},
+        series={
+            "ik_error_left_m": error[:, 0],
+            "ik_error_right_m": error[:, 1],
+            "reachable": data["reachable"].mean(axis=1),
+        },
         values={
             "reward": float(record["reward"]),
             "fold_quality": float(record["fold_quality"]),

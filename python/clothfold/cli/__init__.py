@@ -2,7 +2,8 @@
 
 ``clothfold demo`` runs the project's main job on its embedded defaults (``make demo``);
 ``clothfold pilco {cartpole,pendulum}`` learns a benchmark swing-up with PILCO;
-``clothfold shirt {learn,sweep}`` learns the sleeve fold on Baxter's chest.
+``clothfold shirt {learn,sweep}`` learns the sleeve fold on Baxter's chest;
+``clothfold view`` records a run, demonstrations or a C3D file for the rerun viewer.
 Each capability adds its own subcommands from its module of this package; building the parser
 imports none of the package's numeric stack (each command imports what it runs).
 """
@@ -12,7 +13,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-from clothfold.cli import mocap, pilco, shirt, towel
+from clothfold.cli import mocap, pilco, shirt, towel, view
 
 __all__ = ["build_parser", "main"]
 
@@ -25,6 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     mocap.add_parser(sub)
     pilco.add_parser(sub)
     shirt.add_parser(sub)
+    view.add_view_command(sub)
     return parser
 
 

@@ -20,6 +20,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from clothfold.cli.view import add_rerun_argument, record_if_asked
+
 __all__ = ["METHODS", "PAPER_TABLE_II", "add_parser", "learn_one", "table_ii"]
 
 METHODS = ("pilco", "pilco-no-marker", "qlearning")
@@ -42,6 +44,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     lp.add_argument("--seed", type=int, default=0)
     lp.add_argument("--out", type=Path, required=True, help="run directory")
     _common(lp)
+    add_rerun_argument(lp)
     lp.set_defaults(func=_learn)
     sp = shirt.add_parser("sweep", help="Table II: every method over several seeds")
     sp.add_argument("--methods", default=",".join(METHODS), help="comma-separated, default all three")
@@ -146,6 +149,7 @@ def _learn(args: argparse.Namespace) -> int:
         f"{s['method']} seed {s['seed']} episodes {n if n is not None else 'none'} success {s['success']} "
         f"final_E_m {s['final_E_m']:.4f}"
     )
+    record_if_asked(args, args.out)
     return 0
 
 

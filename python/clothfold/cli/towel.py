@@ -7,6 +7,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from clothfold.cli.view import add_rerun_argument, record_if_asked
+
 #: The towel learning methods (``clothfold.tasks.towel.learning.METHODS``, named here so that the
 #: parser does not import the learning stack).
 TOWEL_METHODS = ("full", "power_importance", "rl_random", "explore")
@@ -28,6 +30,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     dm.add_argument("--seed", type=int, default=0)
     dm.add_argument("--out", type=Path, required=True, help="directory for the C3D and npz files")
     dm.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_rerun_argument(dm)
     dm.set_defaults(func=_demos)
     towel = sub.add_parser("towel", help="the towel momentum fold").add_subparsers(dest="towel", required=True)
     tl = towel.add_parser("learn", help="explore, expand and reinforce from recorded demonstrations")
@@ -41,6 +44,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--evaluations", type=int, default=0, help="re-executions of the returned action with jitter (default 0)"
     )
     tl.add_argument("--jitter", type=float, default=0.001, help="their execution jitter, m (default 0.001)")
+    add_rerun_argument(tl)
     tl.set_defaults(func=_towel_learn)
     sw = towel.add_parser("sweep", help="the full method and the baselines over seeds, in parallel processes")
     sw.add_argument("--seeds", type=int, default=20, help="seeds 0 .. N-1 (default 20)")
@@ -92,6 +96,7 @@ def _demos(args: argparse.Namespace) -> int:
         f"{len(rec.names)} demonstrations ({rec.attempts} motions tried) captured with {rec.ghosts} ghosts and "
         f"{rec.missing_samples} missing samples -> {rec.directory}"
     )
+    record_if_asked(args, rec.directory)
     return 0 if len(rec.names) == args.n else 1
 
 
@@ -122,6 +127,7 @@ def _towel_learn(args: argparse.Namespace) -> int:
         + ("" if evaluated is None else f" ({100 * evaluated['success_rate']:.0f} % of jittered re-executions fold)")
         + f" -> {args.out}"
     )
+    record_if_asked(args, args.out)
     return 0
 
 

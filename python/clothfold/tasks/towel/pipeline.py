@@ -53,13 +53,15 @@ def run_main_job(
     """The main job: records ``n_demos`` demonstrations, learns from them with ``seed`` (rollouts
     observed through the capture, as in the paper, and once more with the simulator's exact
     markers for comparison), and writes into ``out``: ``run/summary.json`` (and
-    ``run_exact/``), ``fig4_components.png``, ``fig6_rewards.png``, ``best_rollout.gif`` (the
-    best rollout, then the scripted finishing motion), and ``main_job.json`` (timings and
+    ``run_exact/``), ``fig4_components.png``, ``fig6_rewards.png``, ``best_rollout.mp4``
+    (1280 × 720, a GIF where ffmpeg is missing: the best rollout, the robot drawn from its link
+    poses, then the scripted finishing motion), and ``main_job.json`` (timings and
     headline numbers, returned). ``max_rollouts`` caps the reinforcement rollouts. (Fig. 5, the
     regressor comparison, takes minutes because of its neural network: ``clothfold towel
     regressors``.)"""
     from clothfold.robot import Robot, wam_torso
-    from clothfold.tasks.towel.figures import components_figure, rewards_figure, rollout_animation
+    from clothfold.tasks.towel.demo_video import write_demo_video
+    from clothfold.tasks.towel.figures import components_figure, rewards_figure
 
     root = Path(out)
     t0 = time.perf_counter()
@@ -103,24 +105,14 @@ def run_main_job(
         )
     finish = finish_fold(task, r.final_state, r.final_positions)
     lap("compare_finish")
-    offset = task.cloth().positions[task.held] - r.achieved[0]
-    grippers = np.concatenate(
-        [
-            r.achieved + offset,
-            finish.path,
-            np.repeat(finish.path[-1:], len(finish.positions) - len(finish.path), axis=0),
-        ]
-    )
-    positions = np.concatenate([r.positions, finish.positions])
-    times = np.arange(len(positions)) / task.frame_rate
-    rollout_animation(
-        times,
-        positions,
-        grippers,
-        task.cloth().triangles,
-        root / "best_rollout.gif",
-        table=(task.table_top, task.table_near, task.table_near + task.table_depth),
-        title=f"rollout {best + 1} (reward {rollouts[best]['reward']:.3f}) + finishing",
+    video = write_demo_video(
+        r,
+        finish,
+        root / "best_rollout.mp4",
+        task=task,
+        robot=robot,
+        name=f"rollout {best + 1} (reward {rollouts[best]['reward']:.3f}) + finishing",
+        fps=12.0,
     )
     lap("animation")
 
@@ -135,6 +127,7 @@ def run_main_job(
         "capture": headline(summary),
         "exact": headline(exact),
         "best_rollout": best + 1,
+        "video": str(video.path),
         "best_fold_quality": rollouts[best]["fold_quality"],
         "observation_spread": spread,
         "fold_error_after_finishing_m": finish.fold_error,

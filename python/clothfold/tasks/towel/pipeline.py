@@ -110,7 +110,6 @@ def run_main_job(
         finish,
         root / "best_rollout.mp4",
         task=task,
-        robot=robot,
         name=f"rollout {best + 1} (reward {rollouts[best]['reward']:.3f}) + finishing",
         fps=12.0,
     )

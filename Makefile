@@ -23,7 +23,7 @@ $(PY):
 
 $(DEPS_STAMP): $(PY) pyproject.toml constraints.txt
 	$(PY) -m pip install -q -c constraints.txt maturin numpy scipy ezc3d pybullet matplotlib \
-		tqdm scikit-learn jax pytest hypothesis mypy ruff
+		tqdm scikit-learn jax pytest hypothesis mypy ruff ray
 	touch $@
 
 $(BUILD_STAMP): $(DEPS_STAMP) $(RUST_SOURCES) pyproject.toml

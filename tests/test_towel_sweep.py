@@ -207,6 +207,8 @@ def test_sweep_runs_in_processes(demos, tmp_path) -> None:
     kept = tmp_path / "a" / "explore" / "seed_00" / "summary.json"
     stamp = kept.stat().st_mtime_ns
     (tmp_path / "a" / "rl_random" / "seed_01" / "summary.json").unlink()
-    c = run_sweep(tmp_path / "a", 2, workers=1, demos=demos, methods=["explore", "rl_random"], config=config)
+    c = run_sweep(
+        tmp_path / "a", 2, workers=1, demos=demos, methods=["explore", "rl_random"], config=config, resume=True
+    )
     assert kept.stat().st_mtime_ns == stamp
     assert c["complete"] and [{k: v for k, v in r.items() if k != "run"} for r in c["runs"]] == strip

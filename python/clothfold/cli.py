@@ -121,6 +121,7 @@ def _towel_learn(args: argparse.Namespace) -> int:
 def _towel_sweep(args: argparse.Namespace) -> int:
     from clothfold.exceptions import ClothfoldError
     from clothfold.learn import PowerConfig
+    from clothfold.sweeps import backend_from_args
     from clothfold.tasks.towel.learning import LearnConfig
     from clothfold.tasks.towel.rollout import RolloutConfig
     from clothfold.tasks.towel.sweep import run_sweep, table_markdown
@@ -146,14 +147,22 @@ def _towel_sweep(args: argparse.Namespace) -> int:
         )
         kwargs = {} if methods is None else {"methods": methods}
         result = run_sweep(
-            args.out, args.seeds, workers=args.workers, demos=args.demos, config=config, progress=tick, **kwargs
+            args.out,
+            args.seeds,
+            demos=args.demos,
+            config=config,
+            progress=tick,
+            backend=backend_from_args(args),
+            resume=args.resume,
+            bar=False if args.quiet else None,
+            **kwargs,
         )
     except ClothfoldError as exc:
         print(f"clothfold towel sweep: {exc}", file=sys.stderr)
         return 2
     print(table_markdown(result["table"]), end="")
     print(f"-> {args.out}/sweep.json, {args.out}/sweep.md")
-    return 0
+    return 1 if result["failures"] else 0
 
 
 def _towel_sweep_readme(args: argparse.Namespace) -> int:
@@ -178,6 +187,8 @@ def _towel_regressors(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
+    from clothfold.sweeps import add_sweep_arguments
+
     parser = argparse.ArgumentParser(prog="clothfold", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="run the main job on its embedded defaults")
@@ -219,7 +230,7 @@ def build_parser() -> argparse.ArgumentParser:
     tl.set_defaults(func=_towel_learn)
     sw = towel.add_parser("sweep", help="the full method and the baselines over seeds, in parallel processes")
     sw.add_argument("--seeds", type=int, default=20, help="seeds 0 .. N-1 (default 20)")
-    sw.add_argument("--workers", type=int, default=2, help="runs at a time (default 2)")
+    add_sweep_arguments(sw, workers=2)  # --workers --ray --ray-address --retries --resume
     sw.add_argument("--out", type=Path, required=True, help="sweep directory (sweep.json, sweep.md, runs)")
     sw.add_argument(
         "--demos", type=Path, help="recorded demonstrations (default: 80 recorded with seed 0 in OUT/demos)"

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.learn import PowerConfig
 from clothfold.sim import SimState
+from clothfold.sweeps.ray_backend import RayBackend
 from clothfold.tasks.towel.analysis import components_by_rate
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.finishing import finish_fold
@@ -197,16 +198,26 @@ def test_sweep_runs_in_processes(demos, tmp_path) -> None:
         clusters=2, power=PowerConfig(max_rollouts=1), rollout=RolloutConfig(observe="exact"), task=TASK
     )
     a = run_sweep(tmp_path / "a", 2, workers=2, demos=demos, methods=["explore", "rl_random"], config=config)
-    b = run_sweep(tmp_path / "b", 2, workers=1, demos=demos, methods=["explore", "rl_random"], config=config)
+    # The same runs as tasks on a local Ray of 2 CPUs, started and shut down by the sweep.
+    on_ray = RayBackend(num_cpus=2)
+    b = run_sweep(tmp_path / "b", 1, demos=demos, methods=["explore", "rl_random"], config=config, backend=on_ray)
     assert a["complete"] and [r["method"] for r in a["table"]] == ["rl_random", "explore"]  # METHODS order
+    assert a["failures"] == [] and b["complete"] and not on_ray.ray.is_initialized()
     strip = [{k: v for k, v in r.items() if k != "run"} for r in a["runs"]]
-    assert strip == [{k: v for k, v in r.items() if k != "run"} for r in b["runs"]]  # workers change nothing
+    seed_0 = [r for r in strip if r["seed"] == 0]
+    assert seed_0 == [{k: v for k, v in r.items() if k != "run"} for r in b["runs"]]  # the backend changes nothing
+    for m, s in (("explore", 0), ("rl_random", 0)):
+        pool_summary = json.loads((tmp_path / "a" / m / f"seed_{s:02d}" / "summary.json").read_text())
+        ray_summary = json.loads((tmp_path / "b" / m / f"seed_{s:02d}" / "summary.json").read_text())
+        assert pool_summary["rollouts"] == ray_summary["rollouts"]
     assert json.loads((tmp_path / "a" / "explore" / "seed_01" / "summary.json").read_text())["seed"] == 1
     assert (tmp_path / "a" / "sweep.md").read_text() == table_markdown(a["table"])
     # An interrupted sweep resumes: finished runs are read back, a missing one is run again.
     kept = tmp_path / "a" / "explore" / "seed_00" / "summary.json"
     stamp = kept.stat().st_mtime_ns
     (tmp_path / "a" / "rl_random" / "seed_01" / "summary.json").unlink()
+    with pytest.raises(InvalidArgumentError, match="resume"):  # a sweep's output is not reused without resume
+        run_sweep(tmp_path / "a", 2, demos=demos, methods=["explore", "rl_random"], config=config)
     c = run_sweep(
         tmp_path / "a", 2, workers=1, demos=demos, methods=["explore", "rl_random"], config=config, resume=True
     )

@@ -9,6 +9,7 @@ import json
 import os
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -192,3 +193,50 @@ def test_study_specs_lay_out_the_runs(tmp_path: Path) -> None:
         pilco_specs(tmp_path, "acrobot", [0])
     with pytest.raises(InvalidArgumentError, match="seeds"):
         pilco_specs(tmp_path, "pendulum", [])
+
+
+DRIVER = """
+import sys
+from pathlib import Path
+from clothfold.sweeps import PoolBackend, RunSpec, run_sweep
+root = Path(sys.argv[1])
+specs = [RunSpec("clothfold.sweeps.probe:probe_run", {"seed": s}, root / f"seed_{s}") for s in (0, 1)]
+specs.append(RunSpec("clothfold.sweeps.probe:probe_run", {"seed": 2, "hold": str(root / "release")}, root / "held"))
+run_sweep(specs, backend=PoolBackend(1))
+"""
+
+
+def test_a_killed_driver_takes_its_workers_and_resume_finishes(tmp_path: Path) -> None:
+    import subprocess
+
+    driver = subprocess.Popen([sys.executable, "-c", DRIVER, str(tmp_path)])
+    try:
+        deadline = time.monotonic() + 120
+        while not (tmp_path / "held" / "pid").exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        worker = int((tmp_path / "held" / "pid").read_text())
+    finally:
+        driver.kill()
+        driver.wait()
+    deadline = time.monotonic() + 60
+    while _alive(worker) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(worker)  # no orphan goes on writing into the run directory
+    finished = {s: (tmp_path / f"seed_{s}" / "summary.json").read_bytes() for s in (0, 1)}
+    (tmp_path / "release").touch()
+    specs = [RunSpec(PROBE, {"seed": s}, tmp_path / f"seed_{s}") for s in (0, 1)]
+    specs.append(RunSpec(PROBE, {"seed": 2, "hold": str(tmp_path / "release")}, tmp_path / "held"))
+    out = run_sweep(specs, backend=PoolBackend(1), resume=True)
+    assert out.complete and out.kept == 2 and out.ran == 1
+    assert all((tmp_path / f"seed_{s}" / "summary.json").read_bytes() == finished[s] for s in (0, 1))
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie (exited, not yet reaped by its new parent) is not running
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except OSError:
+        return False

@@ -14,6 +14,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import threading
 import traceback
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -38,7 +39,11 @@ class Outcome:
 
 def _worker(conn: Connection) -> None:
     """A worker's loop: run each spec received, send back (summary, None) or (None, traceback);
-    a None ends it."""
+    a None ends it, and so does the driver's death (an orphan would go on writing into a run
+    directory that a resumed sweep is redoing)."""
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        threading.Thread(target=_exit_with, args=(parent,), daemon=True).start()
     while (spec := conn.recv()) is not None:
         try:
             summary = execute(spec)
@@ -47,6 +52,11 @@ def _worker(conn: Connection) -> None:
         else:
             conn.send((summary, None))
     conn.close()
+
+
+def _exit_with(parent: Any) -> None:
+    parent.join()
+    os._exit(1)
 
 
 def _death(exitcode: int | None) -> str:

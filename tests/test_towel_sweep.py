@@ -18,10 +18,19 @@ from clothfold.sweeps.ray_backend import RayBackend
 from clothfold.tasks.towel.analysis import components_by_rate
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.finishing import finish_fold
-from clothfold.tasks.towel.learning import METHODS, LearnConfig, learn, load_training_set
+from clothfold.tasks.towel.learning import METHODS, LearnConfig, TrainingSet, learn, load_training_set
 from clothfold.tasks.towel.record import record_demonstrations
 from clothfold.tasks.towel.rollout import RolloutConfig
-from clothfold.tasks.towel.sweep import README_BEGIN, README_END, readme_table, run_sweep, sweep_table, table_markdown
+from clothfold.tasks.towel.sweep import (
+    README_BEGIN,
+    README_END,
+    readme_table,
+    run_sweep,
+    sweep_table,
+    table_markdown,
+    towel_run,
+    training_digest,
+)
 from clothfold.viz import components_figure, rollout_animation
 
 TASK = TowelTask(nx=10, ny=6)
@@ -223,3 +232,17 @@ def test_sweep_runs_in_processes(demos, tmp_path) -> None:
     )
     assert kept.stat().st_mtime_ns == stamp
     assert c["complete"] and [{k: v for k, v in r.items() if k != "run"} for r in c["runs"]] == strip
+
+
+def test_a_run_refuses_a_training_set_it_was_not_planned_on(tmp_path) -> None:
+    rng = np.random.default_rng(0)
+    ts = TrainingSet(rng.standard_normal((3, 12)), rng.standard_normal((3, 6)), ["a", "b", "c"], [])
+    digest = training_digest(ts)
+    moved = TrainingSet(ts.observations.copy(), ts.actions.copy(), ts.names, [])
+    assert training_digest(moved) == digest
+    moved.actions[1, 2] += 1e-12
+    assert training_digest(moved) != digest
+    assert training_digest(TrainingSet(ts.observations, ts.actions, ["a", "b", "d"], [])) != digest
+    np.savez(tmp_path / "t.npz", observations=moved.observations, actions=moved.actions, names=ts.names, skipped=[])
+    with pytest.raises(InvalidArgumentError, match="training_file"):
+        towel_run(tmp_path / "run", str(tmp_path / "t.npz"), digest, "explore", 0, LearnConfig())

@@ -124,8 +124,10 @@ def test_resume_keeps_complete_runs_and_redoes_the_rest(tmp_path: Path) -> None:
     run_sweep(specs, backend=PoolBackend(2))
     with pytest.raises(InvalidArgumentError, match="resume"):
         run_sweep(specs)  # an output that holds a sweep is not reused silently
-    with pytest.raises(InvalidArgumentError, match="other settings"):
+    with pytest.raises(InvalidArgumentError, match=r"other settings \(differing size\)"):
         run_sweep(probes(tmp_path, [0, 1, 2], size=5), resume=True)
+    with pytest.raises(InvalidArgumentError, match="function"):
+        run_sweep([RunSpec("clothfold.sweeps.studies:shirt_run", {"seed": 0}, specs[0].run_dir)], resume=True)
     kept = {s.run_dir: (s.run_dir / "summary.json").read_bytes() for s in specs}
     # A run stopped part-way: its summary says incomplete and it left a stray file behind.
     write_json(specs[1].run_dir / "summary.json", {"complete": False})

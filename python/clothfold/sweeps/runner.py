@@ -93,6 +93,18 @@ def _check_dirs(specs: Sequence[RunSpec]) -> None:
         seen.add(d)
 
 
+def _difference(summary: dict[str, Any], spec: RunSpec) -> str:
+    """What differs between the run on disk and ``spec``, in a few words."""
+    old, new = summary.get("run_spec"), spec.identity()
+    if not isinstance(old, dict):
+        return "it has no run_spec: it was not written by this runner"
+    if old.get("function") != new["function"]:
+        return f"function {old.get('function')} there, {new['function']} now"
+    was = old.get("kwargs") if isinstance(old.get("kwargs"), dict) else {}
+    keys = sorted(k for k in set(was) | set(new["kwargs"]) if was.get(k) != new["kwargs"].get(k))
+    return "differing " + ", ".join(keys)
+
+
 def _plan(specs: Sequence[RunSpec], resume: bool, outcome: SweepOutcome) -> list[RunSpec]:
     """The runs still to do; complete ones go into ``outcome``."""
     todo = []
@@ -110,8 +122,8 @@ def _plan(specs: Sequence[RunSpec], resume: bool, outcome: SweepOutcome) -> list
             )
         if summary.get("run_spec") != spec.identity():
             raise InvalidArgumentError(
-                f"resume: {spec.run_dir} holds a run made with other settings ({summary.get('run_spec')}, "
-                f"now {spec.identity()}); resume with the same settings or write to another directory",
+                f"resume: {spec.run_dir} holds a run made with other settings ({_difference(summary, spec)}); "
+                "resume with the same settings or write to another directory",
                 "resume",
             )
         outcome.summaries[spec.run_dir] = summary

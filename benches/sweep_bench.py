@@ -2,10 +2,10 @@
 local process pool (1 and 2 workers) and on a local Ray (1 and 2 CPUs, started by the sweep),
 against the same runs one after another in this process.
 
-For each backend: the wall time of the sweep (for Ray including its start and shutdown), the
+For each backend: the wall time of the runs (for Ray including its start and shutdown), the
 speed-up over the serial runs, and the overhead per run, ``(wall × workers − serial) / runs``:
-the worker-seconds each run costs beyond its own work (process start, imports, transfers,
-scheduling). On a 2-core machine shared with other work, 2 workers cannot reach a speed-up of 2.
+the worker-seconds each run costs beyond its own work (worker start, imports, transfers,
+scheduling). The demonstrations are recorded and cleaned once, outside the timings.
 
     python benches/sweep_bench.py [--seeds 2] [--probes 20]
 """
@@ -15,15 +15,14 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
-
-import numpy as np
 
 from clothfold.learn import PowerConfig
 from clothfold.sweeps import Backend, PoolBackend, RunSpec, execute, run_sweep
 from clothfold.sweeps.ray_backend import RayBackend, import_ray
 from clothfold.tasks.towel.demonstrator import TowelTask
-from clothfold.tasks.towel.learning import LearnConfig, TrainingSet
+from clothfold.tasks.towel.learning import LearnConfig, load_training_set
 from clothfold.tasks.towel.record import record_demonstrations
 from clothfold.tasks.towel.rollout import RolloutConfig
 from clothfold.tasks.towel.sweep import run_sweep as towel_sweep
@@ -41,15 +40,22 @@ def backends() -> list[tuple[str, int, Backend]]:
     ]
 
 
-def _slug(name: str) -> str:
-    return name.replace(" ", "_").replace(",", "")
-
-
-def table(title: str, n: int, serial: float, rows: list[tuple[str, int, float]]) -> None:
+def compare(title: str, make_specs: Callable[[str], list[RunSpec]], n: int) -> None:
+    """Times ``make_specs(tag)``'s runs serially (after a warm-up run) and on every backend."""
+    specs = make_specs("serial")
+    execute(specs[0])
+    t0 = time.perf_counter()
+    for spec in specs:
+        execute(spec)
+    serial = time.perf_counter() - t0
     print(f"\n{title}: {n} runs, serial in this process {serial:.2f} s ({1000 * serial / n:.1f} ms a run)")
     print("| backend | wall (s) | speed-up over serial | overhead per run (ms) |")
     print("|---|---|---|---|")
-    for name, workers, wall in rows:
+    for name, workers, backend in backends():
+        t0 = time.perf_counter()
+        outcome = run_sweep(make_specs(name.replace(" ", "_").replace(",", "")), backend=backend, progress=False)
+        wall = time.perf_counter() - t0
+        assert outcome.complete, outcome.failures
         print(f"| {name} | {wall:.2f} | {serial / wall:.2f} | {1000 * (wall * workers - serial) / n:.0f} |")
 
 
@@ -72,57 +78,24 @@ def main() -> None:
     )
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        demos = root / "demos"
-        record_demonstrations(demos, 4, seed=2, task=config.task, progress=False)
-        rows = []
-        for name, workers, backend in backends():
-            t0 = time.perf_counter()
-            out = towel_sweep(
-                root / _slug(name),
-                args.seeds,
-                demos=demos,
-                methods=METHODS,
-                config=config,
-                backend=backend,
-                bar=False,
-            )
-            wall = time.perf_counter() - t0
-            assert out["complete"], out["failures"]
-            rows.append((name, workers, wall))
-        # The serial baseline: the same runs in this process, after a warm-up run (imports paid).
-        training = root / _slug(backends()[0][0]) / "training_set.npz"
-        with np.load(training) as f:
-            digest = training_digest(
-                TrainingSet(
-                    f["observations"], f["actions"], [str(n) for n in f["names"]], [str(n) for n in f["skipped"]]
-                )
-            )
-        specs = towel_specs(root / "serial", training, digest, METHODS, args.seeds, config)
-        execute(specs[0])
-        t0 = time.perf_counter()
-        for spec in specs:
-            execute(spec)
-        serial = time.perf_counter() - t0
-        table("towel sweep (10 x 6 towel, 2 methods, <= 4 rollouts a run)", len(specs), serial, rows)
-
-        probes = [
-            RunSpec("clothfold.sweeps.probe:probe_run", {"seed": s}, root / "probe_serial" / str(s))
-            for s in range(args.probes)
-        ]
-        execute(probes[0])
-        t0 = time.perf_counter()
-        for spec in probes:
-            execute(spec)
-        serial = time.perf_counter() - t0
-        rows = []
-        for name, workers, backend in backends():
-            specs = [RunSpec(p.function, p.kwargs, root / "probe" / _slug(name) / str(k)) for k, p in enumerate(probes)]
-            t0 = time.perf_counter()
-            outcome = run_sweep(specs, backend=backend, progress=False)
-            wall = time.perf_counter() - t0
-            assert outcome.complete
-            rows.append((name, workers, wall))
-        table("probe sweep (a 48 x 48 eigenproblem a run)", len(probes), serial, rows)
+        record_demonstrations(root / "demos", 4, seed=2, task=config.task, progress=False)
+        # One run through the towel sweep writes the training set every timed run reads.
+        towel_sweep(root / "setup", 1, demos=root / "demos", methods=METHODS[:1], config=config, bar=False)
+        training = root / "setup" / "training_set.npz"
+        digest = training_digest(load_training_set(root / "demos"))
+        compare(
+            "towel sweep (10 x 6 towel, 2 methods, <= 4 rollouts a run)",
+            lambda tag: towel_specs(root / tag, training, digest, METHODS, args.seeds, config),
+            len(METHODS) * args.seeds,
+        )
+        compare(
+            "probe sweep (a 48 x 48 symmetric eigenproblem a run)",
+            lambda tag: [
+                RunSpec("clothfold.sweeps.probe:probe_run", {"seed": s}, root / "probe" / tag / str(s))
+                for s in range(args.probes)
+            ],
+            args.probes,
+        )
 
 
 if __name__ == "__main__":

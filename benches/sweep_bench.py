@@ -64,7 +64,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=2, help="towel seeds (each runs two methods)")
     parser.add_argument("--probes", type=int, default=20, help="probe runs")
     args = parser.parse_args()
-    ray = import_ray()
+    ray = import_ray(loopback=True)
     t0 = time.perf_counter()
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     t1 = time.perf_counter()

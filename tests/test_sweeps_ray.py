@@ -4,21 +4,23 @@ reported and a resume finishes the sweep; a run sees its thread caps."""
 
 from __future__ import annotations
 
+import importlib.util
 import io
 from pathlib import Path
 
 import pytest
 
 from clothfold.sweeps import PoolBackend, RunSpec, read_summary, run_sweep
-from clothfold.sweeps.ray_backend import RayBackend
+from clothfold.sweeps.ray_backend import RayBackend, import_ray
 from test_sweeps_support import PROBE, killed_then_resumed, probes
 
-ray = pytest.importorskip("ray")
+ray = import_ray(loopback=True) if importlib.util.find_spec("ray") else pytest.importorskip("ray")
 
 
 @pytest.fixture(scope="module")
 def cluster():
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    assert ray.util.get_node_ip_address() == "127.0.0.1"  # a local cluster: loopback only
     yield RayBackend()
     ray.shutdown()
 

@@ -11,6 +11,8 @@ not retried. Ray is an optional extra: ``pip install 'clothfold[cluster]'``.
 
 from __future__ import annotations
 
+import os
+import sys
 import traceback
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -29,8 +31,13 @@ class RayUnavailableError(ClothfoldError):
     """``--ray`` or ``--ray-address`` was asked for and Ray cannot be imported."""
 
 
-def import_ray() -> Any:
-    """The ``ray`` module, or :class:`RayUnavailableError` saying how to install it."""
+def import_ray(*, loopback: bool = False) -> Any:
+    """The ``ray`` module, or :class:`RayUnavailableError` saying how to install it. With
+    ``loopback``, a Ray not yet imported is set to start its local instance on 127.0.0.1 alone
+    (Ray otherwise binds a local instance to the machine's network address; the switch is read
+    when Ray is imported, and is the one Ray uses on machines without cluster support)."""
+    if loopback and "ray" not in sys.modules:
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     try:
         import ray
     except ImportError as exc:
@@ -62,7 +69,7 @@ class RayBackend:
         self.address = address
         self.num_cpus = num_cpus
         self.retries = retries
-        self.ray = import_ray()
+        self.ray = import_ray(loopback=address is None)
 
     def describe(self) -> str:
         """A short description for the progress bar."""

@@ -17,6 +17,7 @@ from clothfold.sim import SimState
 from clothfold.sweeps.ray_backend import RayBackend
 from clothfold.tasks.towel.analysis import components_by_rate
 from clothfold.tasks.towel.demonstrator import TowelTask
+from clothfold.tasks.towel.figures import components_figure, rollout_animation
 from clothfold.tasks.towel.finishing import finish_fold
 from clothfold.tasks.towel.learning import METHODS, LearnConfig, TrainingSet, learn, load_training_set
 from clothfold.tasks.towel.record import record_demonstrations
@@ -31,7 +32,6 @@ from clothfold.tasks.towel.sweep import (
     towel_run,
     training_digest,
 )
-from clothfold.viz import components_figure, rollout_animation
 
 TASK = TowelTask(nx=10, ny=6)
 

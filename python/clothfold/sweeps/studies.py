@@ -135,8 +135,8 @@ def pilco_run(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from clothfold.envs import cartpole, pendulum
     from clothfold.learn.pilco import PilcoConfig, run_pilco
-    from clothfold.learn.systems import cartpole, pendulum
 
     if system not in PILCO_SYSTEMS:
         raise InvalidArgumentError(f"system: must be one of {PILCO_SYSTEMS}, got {system!r}", "system")

@@ -18,6 +18,8 @@ __all__ = ["TOWEL_METHODS", "add_parser"]
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Adds ``demo``, ``demos`` and ``towel`` to the ``clothfold`` command."""
+    from clothfold.sweeps import add_sweep_arguments
+
     demo = sub.add_parser("demo", help="run the main job on its embedded defaults")
     demo.add_argument("--out", type=Path, default=Path("runs/demo"))
     demo.add_argument("--n", type=int, default=80, help="demonstrations (default 80)")
@@ -48,7 +50,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     tl.set_defaults(func=_towel_learn)
     sw = towel.add_parser("sweep", help="the full method and the baselines over seeds, in parallel processes")
     sw.add_argument("--seeds", type=int, default=20, help="seeds 0 .. N-1 (default 20)")
-    sw.add_argument("--workers", type=int, default=2, help="runs at a time (default 2)")
+    add_sweep_arguments(sw, workers=2)  # --workers --ray --ray-address --retries --resume
     sw.add_argument("--out", type=Path, required=True, help="sweep directory (sweep.json, sweep.md, runs)")
     sw.add_argument(
         "--demos", type=Path, help="recorded demonstrations (default: 80 recorded with seed 0 in OUT/demos)"
@@ -134,6 +136,7 @@ def _towel_learn(args: argparse.Namespace) -> int:
 def _towel_sweep(args: argparse.Namespace) -> int:
     from clothfold.exceptions import ClothfoldError
     from clothfold.learn import PowerConfig
+    from clothfold.sweeps import backend_from_args
     from clothfold.tasks.towel.learning import LearnConfig
     from clothfold.tasks.towel.rollout import RolloutConfig
     from clothfold.tasks.towel.sweep import run_sweep, table_markdown
@@ -159,14 +162,22 @@ def _towel_sweep(args: argparse.Namespace) -> int:
         )
         kwargs = {} if methods is None else {"methods": methods}
         result = run_sweep(
-            args.out, args.seeds, workers=args.workers, demos=args.demos, config=config, progress=tick, **kwargs
+            args.out,
+            args.seeds,
+            demos=args.demos,
+            config=config,
+            progress=tick,
+            backend=backend_from_args(args),
+            resume=args.resume,
+            bar=False if args.quiet else None,
+            **kwargs,
         )
     except ClothfoldError as exc:
         print(f"clothfold towel sweep: {exc}", file=sys.stderr)
         return 2
     print(table_markdown(result["table"]), end="")
     print(f"-> {args.out}/sweep.json, {args.out}/sweep.md")
-    return 0
+    return 1 if result["failures"] else 0
 
 
 def _towel_sweep_readme(args: argparse.Namespace) -> int:

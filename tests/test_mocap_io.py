@@ -11,12 +11,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
-from clothfold.mocap import C3DError, Recording, from_npz, read_c3d, to_npz, write_c3d
+from clothfold.mocap import C3DError, C3DWarning, Recording, from_npz, read_c3d, to_npz, write_c3d
+from clothfold.mocap.c3d_format import Layout, parse
 from clothfold.trajectory import Dataset
 
-# The real captures sit in shared/ beside the repository (as on every machine and in CI).
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+# The real captures travel with the repository (data/README.md gives their sources).
+DATA = Path(__file__).resolve().parents[1] / "data" / "captures"
 REAL = sorted(DATA.glob("*.c3d")) if DATA.is_dir() else []
+
+
+def read_c3d_layout(path: Path) -> Layout:
+    return parse(path, path.read_bytes())
 
 
 def test_the_real_captures_are_there() -> None:
@@ -128,9 +133,22 @@ def test_bad_files_give_c3d_errors(tmp_path: Path) -> None:
     good = tmp_path / "good.c3d"
     write_c3d(good, _recording(np.random.default_rng(0), t=200, p=8))
     cut = tmp_path / "cut.c3d"
-    cut.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    cut.write_bytes(good.read_bytes()[: good.stat().st_size // 2 + 3])  # inside a frame
     with pytest.raises(C3DError, match="truncated"):
         read_c3d(cut)
+
+
+def test_a_file_ending_on_a_frame_is_read_up_to_there_with_a_warning(tmp_path: Path) -> None:
+    full = _recording(np.random.default_rng(1), t=200, p=8)
+    good = tmp_path / "good.c3d"
+    write_c3d(good, full)
+    data_start = read_c3d_layout(good).data_offset
+    cut = tmp_path / "cut.c3d"
+    cut.write_bytes(good.read_bytes()[: data_start + 96 * 8 * 16])  # 96 whole frames of 8 float points
+    with pytest.warns(C3DWarning, match="announces 200 frames but holds 96"):
+        r = read_c3d(cut)
+    assert r.n_frames == 96
+    np.testing.assert_array_equal(r.points, read_c3d(good).points[:96])
 
 
 def test_write_needs_a_constant_rate(tmp_path: Path) -> None:

@@ -1,5 +1,5 @@
 """Gap filling on real captures: cut gaps of 5-120 frames at random into the complete
-recordings in ``../shared/data`` and compare the fills with the truth, against linear
+recordings in the repository's ``data/captures`` and compare the fills with the truth, against linear
 interpolation as the floor to beat.
 
     python examples/mocap/real_gaps.py [--gaps 40] [--seed 0] [--data DIR]
@@ -41,7 +41,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--gaps", type=int, default=40, help="gaps per length bin and file")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--data", type=Path, default=Path(__file__).resolve().parents[3] / "shared" / "data")
+    parser.add_argument("--data", type=Path, default=Path(__file__).resolve().parents[2] / "data" / "captures")
     args = parser.parse_args()
     files = sorted(args.data.glob("*.c3d"))
     if not files:

@@ -6,7 +6,7 @@ this package reads and writes the captures (:func:`read_c3d`, :func:`write_c3d`)
 (:mod:`clothfold.mocap.capture`).
 """
 
-from clothfold.mocap.c3d import C3DError, read_c3d, write_c3d
+from clothfold.mocap.c3d import C3DError, C3DWarning, read_c3d, write_c3d
 from clothfold.mocap.clean import (
     METHOD_NAMES,
     Cleaned,
@@ -26,6 +26,7 @@ from clothfold.mocap.recording import Recording
 __all__ = [
     "METHOD_NAMES",
     "C3DError",
+    "C3DWarning",
     "Cleaned",
     "CleaningReport",
     "Gap",

@@ -24,6 +24,7 @@ from clothfold.mocap.recording import Recording
 __all__ = ["write_c3d"]
 
 _F32_MAX = float(np.finfo(np.float32).max)
+_F32_TINY = float(np.finfo(np.float32).tiny)
 _MAX_FRAME = 2**32 - 1  # TRIAL:ACTUAL_END_FIELD holds two 16-bit words
 _MAX_POINTS = 32767  # POINT:USED is a signed 16-bit parameter
 
@@ -51,7 +52,7 @@ def _check(recording: Recording) -> tuple[int, np.ndarray]:
         raise InvalidArgumentError(
             "recording: times are not evenly spaced at its rate; C3D needs a constant rate", "recording"
         )
-    if not (np.finfo(np.float32).tiny <= rate <= _F32_MAX):
+    if not (_F32_TINY <= rate <= _F32_MAX):
         raise InvalidArgumentError(f"recording: rate {rate} Hz is beyond C3D's 32-bit float", "recording")
     start = round(t[0] * rate)
     if abs(start - t[0] * rate) > 1e-6 * max(1.0, abs(start)) or start < 0:

@@ -213,8 +213,10 @@ def parse(path: Path, data: bytes) -> Layout:
     words = np.frombuffer(data, dtype=_INT16[processor], count=256).astype(np.int64) & 0xFFFF
     points, analog_words, first, last, data_block = (int(words[i]) for i in (1, 2, 3, 4, 8))
     scale, rate = (float(v) for v in decode_floats(data[12:16] + data[20:24], processor))
-    if data_block == 0:
-        raise _fail(path, "has no data section (its header's data start block is 0)")
+    if data_block <= data[0]:
+        raise _fail(path, f"has its data section (block {data_block}) before its parameters (block {data[0]})")
+    if (data_block - 1) * BLOCK > len(data):
+        raise _fail(path, f"is truncated: its data section (block {data_block}) lies beyond its end")
     end = min(len(data), (data_block - 1) * BLOCK if data_block > data[0] else len(data))
     params = _parameters(path, data, start, end, processor)
     first, frames = _frame_count(params, processor, first, last)

@@ -2,8 +2,8 @@
 
 The towel paper's section IV turns raw captures of 28 edge markers into fixed-size vectors;
 this package reads and writes the captures (:func:`read_c3d`, :func:`write_c3d`), cleans them
-(:func:`clean`, in the native core) and simulates an optical capture with its faults
-(:mod:`clothfold.mocap.capture`).
+(:func:`clean`, in the native core; :func:`fill_labelled` for files already labelled) and
+simulates an optical capture with its faults (:mod:`clothfold.mocap.capture`).
 """
 
 from clothfold.mocap.c3d import C3DError, C3DWarning, read_c3d, write_c3d
@@ -20,6 +20,7 @@ from clothfold.mocap.clean import (
     towel_edges,
     track_markers,
 )
+from clothfold.mocap.labelled import LabelledFill, fill_labelled
 from clothfold.mocap.npz import from_npz, to_npz
 from clothfold.mocap.recording import Recording
 
@@ -30,9 +31,11 @@ __all__ = [
     "Cleaned",
     "CleaningReport",
     "Gap",
+    "LabelledFill",
     "Recording",
     "clean",
     "fill_edges",
+    "fill_labelled",
     "fill_pca",
     "fill_spline",
     "from_npz",

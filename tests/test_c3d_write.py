@@ -70,6 +70,17 @@ def test_more_than_65535_frames_and_a_late_first_frame_read_back(tmp_path: Path)
     np.testing.assert_allclose(back.points, r.points, rtol=1e-6, atol=1e-9)
 
 
+def test_point_frames_alone_gives_a_count_beyond_65535(tmp_path: Path) -> None:
+    r = _rec(n=66_000, k=1)
+    write_c3d(tmp_path / "long.c3d", r)
+    data = (tmp_path / "long.c3d").read_bytes()
+    hidden = tmp_path / "no_trial.c3d"  # the TRIAL group renamed: only POINT:FRAMES (a float) is left
+    hidden.write_bytes(data[:1024].replace(b"TRIAL", b"XRIAL") + data[1024:])
+    back = read_c3d(hidden)
+    assert back.n_frames == 66_000
+    np.testing.assert_array_equal(back.points, read_c3d(tmp_path / "long.c3d").points)
+
+
 def test_a_first_frame_beyond_the_header_word_reads_back(tmp_path: Path) -> None:
     r = _rec(n=5, t0=1000.0)  # frame 100001
     write_c3d(tmp_path / "late.c3d", r)

@@ -217,8 +217,7 @@ def parse(path: Path, data: bytes) -> Layout:
         raise _fail(path, f"has its data section (block {data_block}) before its parameters (block {data[0]})")
     if (data_block - 1) * BLOCK > len(data):
         raise _fail(path, f"is truncated: its data section (block {data_block}) lies beyond its end")
-    end = min(len(data), (data_block - 1) * BLOCK if data_block > data[0] else len(data))
-    params = _parameters(path, data, start, end, processor)
+    params = _parameters(path, data, start, min(len(data), (data_block - 1) * BLOCK), processor)
     first, frames = _frame_count(params, processor, first, last)
     lay = Layout(processor, points, analog_words, first, frames, scale, (data_block - 1) * BLOCK, rate, params)
     p_scale = lay.number("POINT", "SCALE")

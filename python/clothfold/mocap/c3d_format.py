@@ -133,7 +133,7 @@ def _parameters(path: Path, data: bytes, start: int, end: int, processor: int) -
             break
         name_end = pos + 2 + length
         if name_end + 2 > end:
-            raise _fail(path, f"has a parameter record at byte {pos} running past its parameter section")
+            raise _fail(path, f"has a corrupt parameter section: the record at byte {pos} runs past its end")
         name = data[pos + 2 : name_end].decode("latin-1").strip().upper()
         step = int(np.frombuffer(data, dtype=int16, count=1, offset=name_end)[0])
         after = name_end + step if step > 0 else end
@@ -142,20 +142,25 @@ def _parameters(path: Path, data: bytes, start: int, end: int, processor: int) -
         else:
             q = name_end + 2
             if q + 2 > end:
-                raise _fail(path, f"has parameter {name!r} cut off by the end of its parameter section")
+                raise _fail(path, f"has a corrupt parameter section: parameter {name!r} is cut off by its end")
             kind, ndim = _signed(data[q]), data[q + 1]
             if kind not in (-1, 1, 2, 4) or ndim > 7:
-                raise _fail(path, f"has parameter {name!r} of unknown type {kind} or {ndim} dimensions")
+                raise _fail(
+                    path, f"has a corrupt parameter section: parameter {name!r} has type {kind} and {ndim} dimensions"
+                )
             dims = tuple(data[q + 2 : q + 2 + ndim])
             size = abs(kind) * int(np.prod(dims, dtype=np.int64))
             value_end = q + 2 + ndim + size
             if value_end > min(end, after if step > 0 else end):
-                raise _fail(path, f"has parameter {name!r} whose {size}-byte value runs past its record")
+                raise _fail(
+                    path,
+                    f"has a corrupt parameter section: the {size}-byte value of parameter {name!r} runs past its record",
+                )
             found.append((gid, name, Parameter(kind, dims, data[q + 2 + ndim : value_end])))
         if step <= 0:
             break
         if after <= pos:
-            raise _fail(path, f"has a parameter record at byte {pos} pointing backwards")
+            raise _fail(path, f"has a corrupt parameter section: the record at byte {pos} points backwards")
         pos = after
     return {(groups.get(g, f"#{g}"), n): p for g, n, p in found}
 

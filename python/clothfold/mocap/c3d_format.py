@@ -154,7 +154,7 @@ def _parameters(path: Path, data: bytes, start: int, end: int, processor: int) -
             if value_end > min(end, after if step > 0 else end):
                 raise _fail(
                     path,
-                    f"has a corrupt parameter section: the {size}-byte value of parameter {name!r} runs past its record",
+                    f"has a corrupt parameter section: the {size}-byte value of {name!r} runs past its record",
                 )
             found.append((gid, name, Parameter(kind, dims, data[q + 2 + ndim : value_end])))
         if step <= 0:

@@ -177,3 +177,18 @@ def test_whole_corpus_against_ezc3d(tmp_path: Path) -> None:
         np.testing.assert_array_equal(np.isnan(r.points), np.isnan(pts), err_msg=str(path))
         np.testing.assert_allclose(r.points, pts, atol=1e-6, rtol=0, err_msg=str(path))
         assert list(r.labels) == list(ref["labels"])[: r.n_points], path
+
+
+@pytest.mark.slow
+def test_the_six_variants_of_c3d_org_sample_01_agree() -> None:
+    """Eb015{p,s,v}{i,r}: one capture in Intel, SGI/MIPS and DEC, integer and float."""
+    root = os.environ.get("CLOTHFOLD_C3D_CORPUS")
+    files = sorted(Path(root).rglob("Eb015??.c3d")) if root else []
+    if len(files) != 6:
+        pytest.skip("set CLOTHFOLD_C3D_CORPUS to a directory holding c3d.org's sample_01")
+    ref = read_c3d(files[0])
+    for path in files[1:]:
+        r = read_c3d(path)
+        assert r.labels == ref.labels and r.rate == ref.rate, path
+        np.testing.assert_array_equal(np.isnan(r.points), np.isnan(ref.points), err_msg=str(path))
+        np.testing.assert_allclose(r.points, ref.points, atol=1e-6, rtol=0, err_msg=str(path))

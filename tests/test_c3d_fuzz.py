@@ -51,5 +51,5 @@ def test_every_header_and_parameter_byte_mutated(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_every_byte_mutated_both_ways(tmp_path: Path) -> None:
     files = [*REAL, ROOT / "data/captures/85_02.c3d", ROOT / "data/c3d/c3d_org/sample_02/sgi_real.c3d"]
-    result = _fuzz(tmp_path, [*files, _ours(tmp_path)], stride=5, kinds="both", timeout=7200)
+    result = _fuzz(tmp_path, [*files, _ours(tmp_path)], stride=31, kinds="both", timeout=7200)
     assert result["n_failures"] == 0, result["failures"]

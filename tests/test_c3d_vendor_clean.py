@@ -81,3 +81,31 @@ def test_bad_input() -> None:
     with pytest.raises(InvalidArgumentError) as info:
         fill_labelled(Recording([0.0], np.zeros((1, 1, 3))))
     assert info.value.argument == "times"
+
+
+@pytest.mark.parametrize("name", ["Vicon.c3d", "BTS.c3d", "Optotrak.c3d", "sgi_int.c3d"])
+def test_clean_command_fills_a_vendor_file_and_reports_what_stayed_absent(name: str, tmp_path: Path) -> None:
+    import json
+
+    from clothfold.cli import main
+
+    path = next(p for p in WITH_MARKERS if p.name == name)
+    out, report = tmp_path / "out.c3d", tmp_path / "report.json"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", C3DWarning)
+        assert main(["clean", str(path), "-o", str(out), "--layout", "labelled", "--report", str(report)]) == 0
+        cleaned = read_c3d(out)
+    expected = fill_labelled(_read(path))
+    np.testing.assert_allclose(cleaned.points, expected.recording.points, atol=1e-6, equal_nan=True)
+    r = json.loads(report.read_text())
+    assert r["unfilled_by_reason"] == expected.unfilled
+    assert int(np.isnan(cleaned.points[..., 0]).sum()) == sum(expected.unfilled.values())
+
+
+def test_clean_command_refuses_a_file_without_markers_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    from clothfold.cli import main
+
+    kistler = DATA / "ezc3d" / "Kistler.c3d"
+    assert main(["clean", str(kistler), "-o", "/tmp/never.c3d", "--layout", "labelled"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "Kistler.c3d" in err and "no marker data" in err and "\n" not in err

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 __all__ = ["add_parser"]
 
@@ -17,7 +18,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     cl.add_argument("--report", type=Path, help="write the cleaning report as JSON here")
     cl.add_argument("--n-markers", type=int, default=28, help="true markers K (default 28)")
     cl.add_argument("--max-jump", type=float, default=0.01, help="ε in metres (default 0.01)")
-    cl.add_argument("--layout", choices=("towel", "free"), default="towel")
+    cl.add_argument(
+        "--layout",
+        choices=("towel", "free", "labelled"),
+        default="towel",
+        help="towel: 28 edge markers tracked and rebuilt along the edges; free: n_markers markers tracked from "
+        "frame 0; labelled: a file whose markers its system already labelled (another lab's): gaps filled only",
+    )
     cl.add_argument("--methods", help="fill methods in order, e.g. spline,pca,edge")
     cl.add_argument("--max-gap", type=int, default=120, help="longest gap (frames) PCA fills")
     cl.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -35,6 +42,8 @@ def _clean(args: argparse.Namespace) -> int:
 
     try:
         raw = read_c3d(args.input)
+        if args.layout == "labelled":
+            return _fill_labelled(args, raw)
         methods = tuple(args.methods.split(",")) if args.methods else None
         steps = clean_steps(
             raw,
@@ -63,4 +72,21 @@ def _clean(args: argparse.Namespace) -> int:
         f"{args.input}: {r.n_frames} frames, {r.n_markers} markers, {r.ghosts_removed} ghosts removed, "
         f"{len(r.gaps)} gaps, filled {filled} samples, {r.unfilled_samples} left missing -> {args.output}"
     )
+    return 0
+
+
+def _fill_labelled(args: argparse.Namespace, raw: Any) -> int:
+    """``--layout labelled``: the gaps of an already labelled capture filled (spline, then PCA),
+    what stayed absent counted by reason, nothing invented."""
+    import json
+
+    from clothfold.mocap import write_c3d
+    from clothfold.mocap.labelled import fill_labelled
+
+    filled = fill_labelled(raw, max_gap=args.max_gap)
+    write_c3d(args.output, filled.recording)
+    if args.report:
+        report = {**filled.report.to_dict(), "unfilled_by_reason": filled.unfilled}
+        Path(args.report).write_text(json.dumps(report, indent=1))
+    print(f"{args.input}: {filled.summary()} -> {args.output}")
     return 0

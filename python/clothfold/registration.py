@@ -51,10 +51,12 @@ Method = Literal["icp", "labelled"]
 def _restarts(restarts: int | str) -> int:
     if restarts == "auto":
         return -1
+    if restarts == "all":
+        return -2
     if isinstance(restarts, bool) or not isinstance(restarts, int | np.integer):
-        raise InvalidArgumentError(f"restarts: must be 'auto' or an int, got {restarts!r}", "restarts")
+        raise InvalidArgumentError(f"restarts: must be 'auto', 'all' or an int, got {restarts!r}", "restarts")
     if restarts < 1:
-        raise InvalidArgumentError(f"restarts: must be 'auto' or >= 1, got {restarts}", "restarts")
+        raise InvalidArgumentError(f"restarts: must be 'auto', 'all' or >= 1, got {restarts}", "restarts")
     return int(restarts)
 
 
@@ -99,7 +101,7 @@ def icp(
     max_iterations: int = 50,
     tolerance: float = 1e-6,
     trim: float = 0.0,
-    restarts: int | Literal["auto"] = "auto",
+    restarts: int | Literal["auto", "all"] = "auto",
 ) -> IcpResult:
     """Point-to-point ICP of ``source`` onto ``target`` with nearest-neighbour correspondences.
 
@@ -109,9 +111,11 @@ def icp(
         max_iterations: transform updates per start, ``>= 1``.
         tolerance: stop when the mean error changes by less than this (metres).
         trim: fraction in ``[0, 1)`` of the worst pairs left out of every fit.
-        restarts: ``"auto"`` (centroid alignment plus the principal-axes rotations: 5 starts, 25
-            when two principal axes are nearly interchangeable) or a count; ``1`` is plain ICP
-            from the centroid-aligned start. The start with the lowest final error wins.
+        restarts: ``"auto"`` (centroid alignment plus the principal-axes rotations over the axis
+            orders the principal variances leave ambiguous: 5 starts, 9 when two principal axes
+            are nearly interchangeable, as on a flat near-square towel, 25 when all three are),
+            ``"all"`` (all 6 axis orders: 25 starts) or a count; ``1`` is plain ICP from the
+            centroid-aligned start. The start with the lowest final error wins.
 
     Returns:
         An :class:`IcpResult`: ``transform`` (4 x 4, ``target ~ R source + t``), ``mean_error``
@@ -149,7 +153,7 @@ def min_icp_error(
     max_iterations: int = 50,
     tolerance: float = 1e-6,
     trim: float = 0.0,
-    restarts: int | Literal["auto"] = "auto",
+    restarts: int | Literal["auto", "all"] = "auto",
 ) -> tuple[float, int]:
     """Algorithm 1 without its exponential: the smallest registration error (metres) between
     ``final`` and the training final frames, and the index of the frame that gave it.
@@ -162,7 +166,10 @@ def min_icp_error(
             over ``permutations`` (rows relabelling the current frame, e.g. from
             :func:`ring_permutations`; default: the identity only). No correspondence search.
         permutations: ``(P, K)`` relabelings for ``method="labelled"``.
-        max_iterations, tolerance, trim, restarts: ICP settings, as in :func:`icp`.
+        max_iterations, tolerance, trim, restarts: ICP settings, as in :func:`icp`. Except with
+            ``restarts="all"``, a training frame is skipped when a lower bound on its error over
+            every rigid transform already reaches the best error found; the result is exactly
+            the exhaustive search's.
     """
     error, index = _core.min_icp_error(
         as_float_array("training_finals", training_finals),
@@ -201,7 +208,7 @@ def min_icp_errors(
     max_iterations: int = 50,
     tolerance: float = 1e-6,
     trim: float = 0.0,
-    restarts: int | Literal["auto"] = "auto",
+    restarts: int | Literal["auto", "all"] = "auto",
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """:func:`min_icp_error` for many current frames ``finals (C, K, 3)`` at once, in parallel
     over frames with the GIL released. Returns ``(errors_m (C,), indices (C,))``.

@@ -56,6 +56,7 @@ fn homogeneous<'py>(py: Python<'py>, m: &[f64; 16]) -> PyResult<Bound<'py, PyArr
 fn options(max_iterations: i64, tolerance: f64, trim: f64, restarts: i64) -> PyResult<IcpOptions> {
     let restarts = match restarts {
         -1 => Restarts::Auto,
+        -2 => Restarts::All,
         n => Restarts::Count(count("restarts", n)?),
     };
     Ok(IcpOptions {

@@ -3,18 +3,23 @@
 
 use nalgebra::Point3;
 
-use super::candidates::{so3_grid, starts_between, PrincipalFrame};
 use super::kabsch::Moments;
 use super::nearest::{NearestNeighbours, Soa};
 use super::rigid::Rigid;
+use super::starts::{so3_grid, starts_between, PrincipalFrame};
 use crate::error::{Error, Result};
 
 /// How many starting poses ICP tries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Restarts {
-    /// Centroid alignment plus the principal-axes rotations (5 starts when the clouds' principal
-    /// axes are distinct, 25 when two of them are nearly interchangeable).
+    /// Centroid alignment plus the principal-axes rotations over the axis orders the principal
+    /// variances leave ambiguous: 5 starts when the clouds' principal axes are distinct, 9 when
+    /// two of them are nearly interchangeable (a flat near-square towel), 25 when all three are.
     Auto,
+    /// Centroid alignment plus the principal-axes rotations over all 6 axis orders: 25 starts.
+    /// In the reward, every training frame is then aligned from every start (no bound prunes
+    /// any): the exhaustive search.
+    All,
     /// Exactly this many starts: centroid alignment, then the 24 principal-axes rotations, then
     /// rotations from a uniform grid over SO(3). `Count(1)` is plain ICP.
     Count(usize),
@@ -91,6 +96,7 @@ pub struct IcpResult {
 pub(crate) struct Workspace {
     moved: Soa,
     index: Vec<usize>,
+    previous: Vec<usize>,
     dist2: Vec<f64>,
     scratch: Vec<f64>,
     pairs: Vec<(usize, usize, f64)>,
@@ -210,7 +216,8 @@ fn morton_ordered(points: &[Point3<f64>]) -> Vec<Point3<f64>> {
     keyed.into_iter().map(|(_, p)| p).collect()
 }
 
-fn kept_count(n: usize, trim: f64) -> usize {
+/// How many of `n` pairs a trim keeps.
+pub(crate) fn kept_count(n: usize, trim: f64) -> usize {
     n - (trim * n as f64).floor() as usize
 }
 
@@ -241,6 +248,7 @@ fn starting_poses(
     };
     match restarts {
         Restarts::Auto => starts_between(fs, ft, false, starts),
+        Restarts::All => starts_between(fs, ft, true, starts),
         Restarts::Count(n) => {
             starts_between(fs, ft, true, starts);
             starts.truncate(n);
@@ -272,6 +280,10 @@ fn refine(
         work.moved.fill(source.iter().map(|p| transform.apply(p)));
         // After the first pass, each point's previous match bounds its search.
         let warm = iterations > 0;
+        if warm {
+            std::mem::swap(&mut work.index, &mut work.previous);
+            work.index.clone_from(&work.previous);
+        }
         index.nearest_all(
             &work.moved,
             &mut work.index,
@@ -298,13 +310,21 @@ fn refine(
             .fold((0.0, 0.0), |(s, s2), p| (s + p.2.sqrt(), s2 + p.2));
         let mean = sum / keep as f64;
         let converged = (previous - mean).abs() <= options.tolerance;
-        if converged || iterations == options.max_iterations {
+        // Untrimmed matches unchanged since the last fit: the next fit, a function of the matches
+        // alone (in source order), would return this very transform, whose next pass repeats
+        // this one's matches and mean and so converges. Return what that pass would, without
+        // running it. (With trimming the kept subset also depends on the distances.)
+        let repeats = warm
+            && keep == source.len()
+            && iterations < options.max_iterations
+            && work.index == work.previous;
+        if converged || repeats || iterations == options.max_iterations {
             return IcpResult {
                 transform,
                 mean_error: mean,
                 rmse: (sum2 / keep as f64).sqrt(),
-                iterations,
-                converged,
+                iterations: iterations + usize::from(repeats && !converged),
+                converged: converged || repeats,
                 start: 0,
             };
         }

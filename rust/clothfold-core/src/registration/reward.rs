@@ -1,13 +1,20 @@
 //! The towel paper's reward (Algorithm 1): the smallest registration error between the current
 //! final frame and every training final frame, `exp(−error_mm / 100)`.
+//!
+//! With ICP, a training frame is skipped when a lower bound on its error over every rigid
+//! transform (see [`super::error_bound`]) is no better than the best error so far: the frames
+//! are visited in index order and ties go to the lowest index, so a skipped frame could neither
+//! have lowered the minimum nor won a tie, and the result is exactly the exhaustive search's.
+//! `Restarts::All` skips nothing.
 
 use nalgebra::Point3;
 use rayon::prelude::*;
 
-use super::candidates::PrincipalFrame;
-use super::icp::{icp_indexed, needs_frames, IcpOptions, Workspace};
+use super::error_bound::{coordinate_scale, diameter, PairDistances};
+use super::icp::{icp_indexed, kept_count, needs_frames, IcpOptions, Restarts, Workspace};
 use super::kabsch::Moments;
 use super::nearest::NearestNeighbours;
+use super::starts::PrincipalFrame;
 use crate::error::{Error, Result};
 
 /// The reward's length scale: `R = exp(−e / ERROR_SCALE_MM)` with `e` in millimetres.
@@ -51,6 +58,8 @@ struct Training<'a> {
     frames: &'a [Point3<f64>],
     k: usize,
     principal: Vec<PrincipalFrame>,
+    /// Each frame's pairwise distances, for the lower bound; empty when nothing is skipped.
+    pairs: Vec<PairDistances>,
 }
 
 impl<'a> Training<'a> {
@@ -109,10 +118,17 @@ impl<'a> Training<'a> {
             }
             _ => Vec::new(),
         };
+        let pairs = match method {
+            ErrorMethod::Icp(opts) if opts.restarts != Restarts::All => {
+                frames.chunks_exact(k).map(PairDistances::of).collect()
+            }
+            _ => Vec::new(),
+        };
         Ok(Training {
             frames,
             k,
             principal,
+            pairs,
         })
     }
 
@@ -145,7 +161,18 @@ impl<'a> Training<'a> {
                 let current_frame =
                     needs_frames(opts.restarts).then(|| PrincipalFrame::of(current));
                 let mut work = Workspace::default();
+                let keep = kept_count(self.k, opts.trim);
+                let (size, scale) = (diameter(current), coordinate_scale(current));
                 for (i, frame) in self.frames.chunks_exact(self.k).enumerate() {
+                    // Every earlier frame has a lower index: a bound equal to the best so far
+                    // cannot win either.
+                    if self
+                        .pairs
+                        .get(i)
+                        .is_some_and(|p| p.lower_bound(size, scale, keep) >= best.error)
+                    {
+                        continue;
+                    }
                     let frames = current_frame.as_ref().map(|c| (&self.principal[i], c));
                     let r = icp_indexed(frame, current, &index, frames, opts, &mut work);
                     if r.mean_error < best.error {
@@ -301,6 +328,51 @@ mod tests {
         for (c, b) in currents.chunks_exact(28).zip(&batch) {
             assert_eq!(*b, min_error(&training, 3, 28, c, &method).unwrap());
         }
+    }
+
+    /// The bound skips frames (on these shapes, about a third of them), yet the result is the
+    /// exhaustive search's to the bit, with and without trimming, on towels from 1:1 to 2:1.
+    #[test]
+    fn skipping_frames_by_the_bound_changes_no_result() {
+        use crate::registration::synthetic::{random_final, Lcg};
+        let mut rng = Lcg(11);
+        let mut skipped = 0;
+        for trial in 0..40 {
+            let training: Vec<Point3<f64>> = (0..30)
+                .flat_map(|_| random_final(&mut rng, (1.0, 2.0)))
+                .collect();
+            // Smaller current frames (a crumpled or folded-up towel), where the bound bites.
+            let shrink = if trial % 2 == 0 { 1.0 } else { 0.6 };
+            let current: Vec<Point3<f64>> = random_final(&mut rng, (1.0, 2.0))
+                .iter()
+                .map(|p| Point3::from(p.coords * shrink))
+                .collect();
+            for (restarts, trim) in [
+                (Restarts::Auto, 0.0),
+                (Restarts::Count(3), 0.0),
+                (Restarts::Auto, 0.1),
+            ] {
+                let method = ErrorMethod::Icp(IcpOptions {
+                    restarts,
+                    trim,
+                    ..Default::default()
+                });
+                let mut t = Training::new(&training, 30, 28, &method).unwrap();
+                let fast = t.best(&current, &method);
+                let keep = kept_count(28, trim);
+                let (size, scale) = (diameter(&current), coordinate_scale(&current));
+                skipped += t
+                    .pairs
+                    .iter()
+                    .filter(|p| p.lower_bound(size, scale, keep) >= fast.error)
+                    .count();
+                t.pairs.clear();
+                let full = t.best(&current, &method);
+                assert_eq!(fast.error.to_bits(), full.error.to_bits(), "trial {trial}");
+                assert_eq!(fast.index, full.index, "trial {trial}");
+            }
+        }
+        assert!(skipped > 300, "the bound skipped only {skipped} frames");
     }
 
     #[test]

@@ -1,4 +1,12 @@
-//! Starting poses for ICP restarts and the relabelings that map a marker ring onto itself.
+//! Starting poses for ICP restarts: the centroid alignment, the rotations between two clouds'
+//! principal frames, and a near-uniform grid over SO(3).
+//!
+//! Principal axes are defined up to sign, and up to order where two principal variances are
+//! close. The starts map the source's axes onto the target's with every sign (the proper
+//! rotations among them) and with every order that the variances leave ambiguous: an axis is
+//! only exchanged with one whose variance lies within 15 % of its own in either cloud. A flat
+//! near-square towel thus gets 8 rotations (its two in-plane axes exchanged, its normal kept),
+//! an elongated one 4, and only a cloud with three close variances all 24.
 
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
 
@@ -42,23 +50,41 @@ impl PrincipalFrame {
     }
 }
 
-/// True when two of the three principal variances are too close to tell their axes apart.
-fn ambiguous(values: &Vector3<f64>) -> bool {
+/// Which neighbouring principal axes (first and second, second and third) are too close in
+/// variance to tell apart.
+fn ambiguous_pairs(values: &Vector3<f64>) -> [bool; 2] {
     let gap = |a: f64, b: f64| (a - b) / a.max(f64::MIN_POSITIVE);
-    gap(values[0], values[1]) < AXIS_GAP || gap(values[1], values[2]) < AXIS_GAP
+    [
+        gap(values[0], values[1]) < AXIS_GAP,
+        gap(values[1], values[2]) < AXIS_GAP,
+    ]
 }
 
-/// The 48 signed permutation matrices, those that keep the axis order first.
+/// The axis orders (indices into [`PERMS`]) that keep every axis among those it cannot be told
+/// apart from, given which neighbouring pairs are ambiguous. The identity order comes first and
+/// the others follow in [`PERMS`] order, so a smaller set is a subsequence of a larger one.
+fn orders(pairs: [bool; 2]) -> &'static [usize] {
+    match pairs {
+        [false, false] => &[0],
+        [true, false] => &[0, 1],
+        [false, true] => &[0, 2],
+        [true, true] => &[0, 1, 2, 3, 4, 5],
+    }
+}
+
+/// The six orders of three axes; row `r` of order `p` picks source axis `p[r]`.
+const PERMS: [[usize; 3]; 6] = [
+    [0, 1, 2],
+    [1, 0, 2],
+    [0, 2, 1],
+    [2, 1, 0],
+    [1, 2, 0],
+    [2, 0, 1],
+];
+
+/// The 48 signed permutation matrices, eight signs per order of [`PERMS`].
 static SIGNED_PERMUTATIONS: std::sync::LazyLock<Vec<Matrix3<f64>>> =
     std::sync::LazyLock::new(|| {
-        const PERMS: [[usize; 3]; 6] = [
-            [0, 1, 2],
-            [1, 0, 2],
-            [0, 2, 1],
-            [2, 1, 0],
-            [1, 2, 0],
-            [2, 0, 1],
-        ];
         let mut out = Vec::with_capacity(48);
         for perm in PERMS {
             for signs in 0..8u32 {
@@ -74,8 +100,8 @@ static SIGNED_PERMUTATIONS: std::sync::LazyLock<Vec<Matrix3<f64>>> =
 
 /// Starting poses for ICP of `source` onto `target`: first the centroid alignment with no
 /// rotation, then the rotations that map the source's principal axes onto the target's (up to
-/// sign: 4 proper rotations; and, with `all_orders` or when two principal variances of either
-/// cloud are within 15 %, also with the axes reordered: 24 in all).
+/// sign: 4 proper rotations per axis order), over the axis orders that the principal variances
+/// leave ambiguous (see the module doc), or over all 6 orders (24 rotations) with `all_orders`.
 pub fn principal_axes_starts(
     source: &[Point3<f64>],
     target: &[Point3<f64>],
@@ -100,15 +126,23 @@ pub fn starts_between(
 ) {
     let (cs, es) = (source.centroid, source.axes);
     let (ct, et) = (target.centroid, target.axes);
-    let all_orders = all_orders || ambiguous(&source.variances) || ambiguous(&target.variances);
+    let (a, b) = (
+        ambiguous_pairs(&source.variances),
+        ambiguous_pairs(&target.variances),
+    );
+    let orders = orders(if all_orders {
+        [true, true]
+    } else {
+        [a[0] || b[0], a[1] || b[1]]
+    });
     starts.push(Rigid {
         rotation: Matrix3::identity(),
         translation: ct - cs,
     });
-    for (i, m) in SIGNED_PERMUTATIONS.iter().enumerate() {
-        if !all_orders && i >= 8 {
-            break;
-        }
+    for m in orders
+        .iter()
+        .flat_map(|&o| &SIGNED_PERMUTATIONS[8 * o..8 * o + 8])
+    {
         let rotation = et * m * es.transpose();
         if rotation.determinant() > 0.0 {
             starts.push(Rigid {
@@ -144,51 +178,9 @@ pub fn so3_grid(n: usize) -> Vec<Matrix3<f64>> {
         .collect()
 }
 
-/// The relabelings of a closed ring of `n` markers that map it onto itself as a polygon with the
-/// given corner indices: cyclic shifts and reversals that send corners to corners and keep the
-/// number of markers along each edge. A rectangle (unequal sides) has 4, a square 8.
-///
-/// Each returned permutation `p` relabels marker `i` as `p[i]`; the identity comes first.
-pub fn ring_permutations(n: usize, corners: &[usize]) -> Vec<Vec<usize>> {
-    let mut sorted: Vec<usize> = corners.to_vec();
-    sorted.sort_unstable();
-    sorted.dedup();
-    let is_corner = |i: usize| sorted.binary_search(&i).is_ok();
-    let mut out = Vec::new();
-    for reverse in [false, true] {
-        for shift in 0..n {
-            let p: Vec<usize> = (0..n)
-                .map(|i| {
-                    if reverse {
-                        (shift + n - i) % n
-                    } else {
-                        (i + shift) % n
-                    }
-                })
-                .collect();
-            if (0..n).all(|i| is_corner(i) == is_corner(p[i])) {
-                out.push(p);
-            }
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn rectangle_and_square_rings() {
-        // 28 markers, sides of 9 and 5 segments: corners at 0, 9, 14, 23.
-        assert_eq!(ring_permutations(28, &[0, 9, 14, 23]).len(), 4);
-        // 28 markers, all sides 7 segments.
-        assert_eq!(ring_permutations(28, &[0, 7, 14, 21]).len(), 8);
-        assert_eq!(
-            ring_permutations(28, &[0, 9, 14, 23])[0],
-            (0..28).collect::<Vec<_>>()
-        );
-    }
 
     #[test]
     fn grid_rotations_are_proper() {
@@ -204,5 +196,33 @@ mod tests {
             .collect();
         assert_eq!(principal_axes_starts(&rect, &rect, false).len(), 5);
         assert_eq!(principal_axes_starts(&rect, &rect, true).len(), 25);
+        // A flat square: its in-plane axes may be exchanged, its normal may not.
+        let square: Vec<Point3<f64>> = (0..16)
+            .map(|i| Point3::new((i % 4) as f64 * 0.1, (i / 4) as f64 * 0.1, 0.0))
+            .collect();
+        assert_eq!(principal_axes_starts(&square, &rect, false).len(), 9);
+        // Three equal variances (the corners of a cube): every order.
+        let cube: Vec<Point3<f64>> = (0..8)
+            .map(|i| Point3::new((i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64))
+            .collect();
+        assert_eq!(principal_axes_starts(&cube, &cube, false).len(), 25);
+    }
+
+    #[test]
+    fn fewer_orders_give_a_subsequence_of_all_starts() {
+        let frame = |scale: f64| PrincipalFrame {
+            centroid: Vector3::new(0.1, -0.2, 0.3),
+            axes: *nalgebra::Rotation3::from_euler_angles(0.3, scale, 1.0).matrix(),
+            variances: Vector3::new(1.0, scale, 0.01),
+        };
+        for (scale, count) in [(0.5, 5), (0.95, 9)] {
+            let mut all = Vec::new();
+            starts_between(&frame(0.5), &frame(scale), true, &mut all);
+            let mut some = Vec::new();
+            starts_between(&frame(0.5), &frame(scale), false, &mut some);
+            assert_eq!(some.len(), count);
+            let mut rest = all.iter();
+            assert!(some.iter().all(|s| rest.any(|a| a == s)));
+        }
     }
 }

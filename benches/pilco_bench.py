@@ -23,11 +23,13 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from clothfold.learn._jax import jax, jnp
+from clothfold.learn._jax import jax, jnp, use_double_precision
 from clothfold.learn.gp import fit_gp
 from clothfold.learn.pilco import Layout, _augment_moments, optimise_policy, rollout, transitions
 from clothfold.learn.policies import RbfPolicy
 from clothfold.learn.systems import OdeSystem, cartpole
+
+use_double_precision()
 
 
 def hand_model() -> OdeSystem:

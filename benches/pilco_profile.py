@@ -17,11 +17,13 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from clothfold.learn._jax import jax, jnp
+from clothfold.learn._jax import jax, jnp, use_double_precision
 from clothfold.learn.gp import GPConfig, fit_gp
 from clothfold.learn.pilco import Layout, _augment_moments, _task_cost, augment, rollout, transitions
 from clothfold.learn.policies import RbfPolicy
 from clothfold.learn.systems import cartpole
+
+use_double_precision()
 
 
 def main() -> None:

@@ -24,9 +24,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from clothfold.registration import icp, min_icp_error, ring_permutations
+from clothfold.registration import icp, min_icp_error, min_icp_errors, ring_permutations
 from clothfold.testing import apply_transform as apply
-from clothfold.testing import folded_towel, random_rigid
+from clothfold.testing import folded_towel, random_final, random_rigid
 
 CORNERS = [0, 9, 14, 23]
 
@@ -207,6 +207,41 @@ def section_reward(n_train: int = 80) -> None:
         )
 
 
+def section_square(queries: int, n_train: int = 80) -> None:
+    """The reward on near-square towels, before and after in one run: ``restarts="all"`` (every
+    training frame from all 24 axis orders, the search the default ran whenever two principal
+    variances were close) against the default, which starts only from the ambiguous orders and
+    skips frames by an exact lower bound. Then how often the default keeps the global optimum,
+    judged by a 100-start search (the 24 orders and 75 rotations of a grid over SO(3))."""
+    print(f"\n## The reward on towels from 1:1 to 2:1 ({n_train} training finals, one query)")
+    print(f"{'towels':26} {'all orders (ms)':>16} {'default (ms)':>13} {'ratio':>6} {'1 start (ms)':>13}")
+    cases = {"1:1 (0.35-0.5 m)": (1.0, 1.0001), "1:1 to 1.4:1": (1.0, 1.4), "1.4:1 to 2:1": (1.4, 2.0)}
+    for name, aspects in cases.items():
+        rng = np.random.default_rng(7)
+        training = np.stack([random_final(rng, aspects) for _ in range(n_train)])
+        q = random_final(rng, aspects)
+        t_all, t_auto, t_one = (
+            median_time(lambda r=r, tr=training, q=q: min_icp_error(tr, q, restarts=r)) * 1e3
+            for r in ("all", "auto", 1)
+        )
+        print(f"{name:26} {t_all:16.3f} {t_auto:13.3f} {t_all / t_auto:6.1f} {t_one:13.3f}")
+
+    print(f"\n## Optimum kept over {queries} queries a case (1e-6 m, ICP's tolerance)")
+    for name, aspects in cases.items():
+        rng = np.random.default_rng(8)
+        training = np.stack([random_final(rng, aspects) for _ in range(n_train)])
+        qs = np.stack([random_final(rng, aspects) for _ in range(queries)])
+        ref, _ = min_icp_errors(training, qs, restarts=100)
+        every, _ = min_icp_errors(training, qs, restarts="all")
+        auto, _ = min_icp_errors(training, qs)
+        print(
+            f"{name:26} 100-start optimum reached: all orders {np.mean(every <= ref + 1e-6):6.1%}, "
+            f"default {np.mean(auto <= ref + 1e-6):6.1%}; default as good as all orders "
+            f"{np.mean(auto <= every + 1e-6):6.1%} (bit for bit {np.mean(auto == every):6.1%}), "
+            f"worst excess over all orders {1000 * np.max(auto - every):.3f} mm"
+        )
+
+
 def section_large(sizes: list[int]) -> None:
     """Large clouds: each method at its own default stopping rule, then all run to convergence
     (ours stops when the error no longer changes at all; the peers at 50 iterations)."""
@@ -311,6 +346,7 @@ def main() -> None:
         print(f"small_gicp missing: {SG_WHY}")
     section_small(60 if args.quick else 300)
     section_reward()
+    section_square(20 if args.quick else 100)
     section_large([10_000] if args.quick else [10_000, 100_000])
 
 

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
-from clothfold.learn._jax import jnp
+from clothfold.learn._jax import jnp, use_double_precision
 from clothfold.learn.gp import GPConfig, fit_gp
 from clothfold.learn.moments import select
 from clothfold.learn.pilco import (
@@ -28,6 +28,8 @@ from clothfold.learn.pilco import (
 from clothfold.learn.pilco_cli import parse_seeds
 from clothfold.learn.policies import RbfPolicy
 from clothfold.learn.systems import cartpole, pendulum
+
+use_double_precision()
 
 TINY = PilcoConfig(horizon=1.0, n_basis=3, max_episodes=1, policy_iterations=3, gp=GPConfig(max_iterations=20))
 

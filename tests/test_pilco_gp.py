@@ -10,6 +10,7 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
+from clothfold.learn._jax import use_double_precision
 from clothfold.learn.gp import (
     GPConfig,
     GPHyperparameters,
@@ -19,6 +20,8 @@ from clothfold.learn.gp import (
     log_marginal_likelihood,
     se_kernel,
 )
+
+use_double_precision()
 
 
 def data(rng: np.random.Generator, n: int = 40, d: int = 3) -> tuple[np.ndarray, np.ndarray]:

@@ -7,12 +7,14 @@ import numpy as np
 import pytest
 from jax.flatten_util import ravel_pytree
 
-from clothfold.learn._jax import jax, jnp
+from clothfold.learn._jax import jax, jnp, use_double_precision
 from clothfold.learn.gp import GPHyperparameters, gp_from_hyperparameters
 from clothfold.learn.moments import gp_moments, saturating_cost_moments, sin_moments, trig_moments
 from clothfold.learn.pilco import Layout, _augment_moments, long_term_cost, propagate
 from clothfold.learn.policies import LinearPolicy, RbfPolicy
 from clothfold.learn.systems import pendulum
+
+use_double_precision()
 
 N_MC = 200_000
 

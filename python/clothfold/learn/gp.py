@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from clothfold.exceptions import ClothfoldError, InvalidArgumentError, ShapeError
 from clothfold.learn._checks import matrix
-from clothfold.learn._jax import batch_map, jax, jnp, single_threaded_blas
+from clothfold.learn._jax import batch_map, jax, jnp, single_threaded_blas, use_double_precision
 
 __all__ = [
     "GPArrays",
@@ -345,6 +345,7 @@ def fit_gp(
     likelihood (exact, or FITC past ``config.max_exact_points`` points) minus the soft curbs.
     ``rng`` picks the first inducing input of the FITC model.
     """
+    use_double_precision()
     cfg = config or GPConfig()
     cfg.validate()
     xs, ys = _data(x, y, int(cfg.min_points))
@@ -409,6 +410,7 @@ def gp_from_hyperparameters(
     x: ArrayLike, y: ArrayLike, hyper: GPHyperparameters, inducing: ArrayLike | None = None
 ) -> GPModel:
     """The exact GP (or, with ``inducing``, the FITC GP) at fixed hyperparameters."""
+    use_double_precision()
     xs, ys = _data(x, y, 1)
     n, d = xs.shape
     e = ys.shape[1]

@@ -29,7 +29,7 @@ from jax.flatten_util import ravel_pytree
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
-from clothfold.learn._jax import jax, jnp, single_threaded_blas
+from clothfold.learn._jax import jax, jnp, single_threaded_blas, use_double_precision
 from clothfold.learn.gp import GPArrays, GPConfig, GPModel, fit_gp
 from clothfold.learn.moments import (
     extend_joint,
@@ -526,6 +526,7 @@ def run_pilco(
 ) -> PilcoResult:
     """Runs PILCO on ``system``; ``log`` (e.g. ``print``) receives one line per episode and
     ``on_episode`` (if given) each :class:`EpisodeRecord` as soon as it is recorded."""
+    use_double_precision()
     cfg = config or PilcoConfig()
     cfg.validate()
     layout = _check_system(system)

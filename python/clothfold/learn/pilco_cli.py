@@ -170,6 +170,9 @@ def sweep_table(summaries: list[dict[str, Any]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Runs the subcommand; returns the exit status."""
+    from clothfold.learn._jax import enable_compilation_cache
+
+    enable_compilation_cache()
     out: Path = args.out
     if args.seeds is None:
         summary = _one(args, args.seed, out)

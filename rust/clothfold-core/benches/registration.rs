@@ -3,29 +3,13 @@
 //! Single-threaded figures need `RAYON_NUM_THREADS=1` only for the batch bench; the others run
 //! on the calling thread.
 
+use clothfold_core::registration::synthetic::{random_final, Lcg};
 use clothfold_core::registration::{
     icp, min_error, ring_permutations, ErrorMethod, IcpOptions, Restarts, Rigid,
 };
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{Point3, Rotation3, Vector3};
 use std::hint::black_box;
-
-/// Deterministic uniform numbers in [0, 1).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u, v) = (self.next().max(1e-300), self.next());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
 
 /// 28 markers of a 0.9 × 0.5 m towel folded up at `fold` of its height by `angle`.
 fn folded_towel(fold: f64, angle: f64) -> Vec<Point3<f64>> {
@@ -51,8 +35,8 @@ fn folded_towel(fold: f64, angle: f64) -> Vec<Point3<f64>> {
 fn noisy_moved(cloud: &[Point3<f64>], rng: &mut Lcg, max_angle: f64) -> Vec<Point3<f64>> {
     let axis = Vector3::new(rng.normal(), rng.normal(), rng.normal()).normalize();
     let motion = Rigid {
-        rotation: *Rotation3::from_scaled_axis(axis * max_angle * rng.next()).matrix(),
-        translation: Vector3::new(rng.next(), rng.next(), rng.next()) * 0.2,
+        rotation: *Rotation3::from_scaled_axis(axis * max_angle * rng.uniform()).matrix(),
+        translation: Vector3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 0.2,
     };
     cloud
         .iter()
@@ -81,7 +65,7 @@ fn bench_reward(c: &mut Criterion) {
     let mut rng = Lcg(2);
     let training: Vec<Point3<f64>> = (0..80)
         .flat_map(|_| {
-            let t = folded_towel(0.3 + 0.2 * rng.next(), 0.8 + 1.2 * rng.next());
+            let t = folded_towel(0.3 + 0.2 * rng.uniform(), 0.8 + 1.2 * rng.uniform());
             noisy_moved(&t, &mut rng, 0.5)
         })
         .collect();
@@ -109,13 +93,48 @@ fn bench_reward(c: &mut Criterion) {
     group.finish();
 }
 
+/// The reward on towels from 1:1 to 2:1: `Restarts::All` (every frame from all 24 axis orders,
+/// what the default did whenever two principal variances were close) against the default.
+fn bench_reward_square(c: &mut Criterion) {
+    let mut group = c.benchmark_group("reward_80_square");
+    for (name, aspects) in [
+        ("1to1", (1.0, 1.0001)),
+        ("1to1.4", (1.0, 1.4)),
+        ("1.4to2", (1.4, 2.0)),
+    ] {
+        let mut rng = Lcg(7);
+        let training: Vec<Point3<f64>> = (0..80)
+            .flat_map(|_| random_final(&mut rng, aspects))
+            .collect();
+        let current = random_final(&mut rng, aspects);
+        for (label, restarts) in [("all", Restarts::All), ("auto", Restarts::Auto)] {
+            let method = ErrorMethod::Icp(IcpOptions {
+                restarts,
+                ..Default::default()
+            });
+            group.bench_function(format!("{name}_{label}"), |b| {
+                b.iter(|| {
+                    min_error(black_box(&training), 80, 28, black_box(&current), &method).unwrap()
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
 fn bench_large(c: &mut Criterion) {
     let mut group = c.benchmark_group("icp_large");
     group.sample_size(10);
     for n in [10_000usize, 100_000] {
         let mut rng = Lcg(3);
         let cloud: Vec<Point3<f64>> = (0..n)
-            .map(|_| Point3::new(rng.next(), 0.6 * rng.next(), 0.1 * (6.0 * rng.next()).sin()))
+            .map(|_| {
+                Point3::new(
+                    rng.uniform(),
+                    0.6 * rng.uniform(),
+                    0.1 * (6.0 * rng.uniform()).sin(),
+                )
+            })
             .collect();
         let moved = noisy_moved(&cloud, &mut rng, 0.05);
         let opts = IcpOptions {
@@ -131,5 +150,11 @@ fn bench_large(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_icp, bench_reward, bench_large);
+criterion_group!(
+    benches,
+    bench_icp,
+    bench_reward,
+    bench_reward_square,
+    bench_large
+);
 criterion_main!(benches);

@@ -101,6 +101,7 @@ def learn_one(method: str, seed: int, out: Path, args: argparse.Namespace) -> di
     """Runs one method on one seed into ``out``; returns the summary."""
     from dataclasses import asdict, replace
 
+    from clothfold.learn._jax import enable_compilation_cache
     from clothfold.tasks.shirt.pilco import run_shirt_pilco
     from clothfold.tasks.shirt.qlearning import run_shirt_qlearning
     from clothfold.tasks.shirt.task import default_task
@@ -131,6 +132,7 @@ def learn_one(method: str, seed: int, out: Path, args: argparse.Namespace) -> di
     if method == "qlearning":
         run = run_shirt_qlearning(task, qcfg, seed=seed, log=log, on_episode=write)
     elif method in ("pilco", "pilco-no-marker"):
+        enable_compilation_cache()
         run = run_shirt_pilco(task, pilco, seed=seed, log=log, on_episode=write)
     else:
         from clothfold.exceptions import InvalidArgumentError

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold.exceptions import InvalidArgumentError, ShapeError
-from clothfold.learn._jax import jax, jnp, single_threaded_blas
+from clothfold.learn._jax import jax, jnp, single_threaded_blas, use_double_precision
 from clothfold.learn.gp import GPConfig, fit_gp
 from clothfold.learn.pilco import Layout, immediate_cost, optimise_policy, transitions
 from clothfold.learn.policies import RbfPolicy
@@ -191,6 +191,7 @@ def run_shirt_pilco(
 ) -> ShirtRun:
     """PILCO on the sleeve fold until ``E_m < success_threshold`` in ``success_run`` consecutive
     episodes or ``max_episodes``; ``on_episode`` receives the run so far after every episode."""
+    use_double_precision()
     cfg = ShirtPilcoConfig() if config is None else config
     if not isinstance(cfg, ShirtPilcoConfig):
         raise InvalidArgumentError("config: must be a ShirtPilcoConfig", "config")

@@ -335,10 +335,40 @@ def section_large(sizes: list[int]) -> None:
         print(f"{n:8d} {t_sg * 1e3:16.1f} {goal * 1e3:10.4f} {t_ours * 1e3:15.1f} {k:6d} {r.rmse * 1e3:10.4f}")
 
 
+def reward_calls(case: str, restarts: str, calls: int = 5) -> None:
+    """Only ``calls`` rewards of one case, for instruction counts under callgrind:
+    ``valgrind --tool=callgrind --toggle-collect='*min_error*' python benches/registration_bench.py
+    --calls CASE RESTARTS``. CASE is ``bench`` (the folded 0.6-1.0 x 0.3-0.55 m towel in any pose)
+    or ``LO-HI`` (aspect ratios for :func:`random_final`); RESTARTS ``auto``, ``all`` or a count."""
+    rng = np.random.default_rng(7)
+    if case == "bench":
+
+        def frame() -> np.ndarray:
+            size = (rng.uniform(0.6, 1.0), rng.uniform(0.3, 0.55))
+            t = folded_towel(*size, rng.uniform(0.25, 0.4), rng.uniform(0.5, 2.1))
+            return apply(random_rigid(rng, max_shift=0.2), t) + rng.normal(0, 1e-3, t.shape)
+
+    else:
+        lo, hi = (float(v) for v in case.split("-"))
+
+        def frame() -> np.ndarray:
+            return random_final(rng, (lo, hi))
+
+    training = np.stack([frame() for _ in range(80)])
+    queries = [frame() for _ in range(calls)]
+    r: int | str = int(restarts) if restarts.isdigit() else restarts
+    for q in queries:
+        min_icp_error(training, q, restarts=r)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer trials, smaller clouds")
+    parser.add_argument("--calls", nargs=2, metavar=("CASE", "RESTARTS"), help="only 5 rewards (for callgrind)")
     args = parser.parse_args()
+    if args.calls:
+        reward_calls(*args.calls)
+        return
     print("# Registration benchmark (single thread, medians)")
     if o3d is None:
         print(f"Open3D missing: {O3D_WHY}")

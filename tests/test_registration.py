@@ -20,7 +20,7 @@ from clothfold.registration import (
     ring_permutations,
 )
 from clothfold.testing import apply_transform as apply
-from clothfold.testing import folded_towel, random_rigid, towel_ring
+from clothfold.testing import folded_towel, random_final, random_rigid, towel_ring
 
 CORNERS = [0, 9, 14, 23]
 
@@ -212,6 +212,23 @@ def test_reward_properties(seed: int, bend: float, angle: float) -> None:
     assert 0.0 < r0 < 1.0
     assert moved_current == pytest.approx(r0, abs=1e-6)
     assert moved_training == pytest.approx(r0, abs=1e-6)
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), shrink=st.sampled_from([1.0, 0.7, 0.5]), trim=st.sampled_from([0.0, 0.1]))
+def test_reward_equals_the_best_of_every_frames_own_icp(seed: int, shrink: float, trim: float) -> None:
+    # The reward skips training frames by a lower bound; the minimum over every frame's own ICP
+    # (nothing skipped) must come out the same, bit for bit, on towels from 1:1 to 2:1 and with
+    # smaller current towels, where the bound skips most frames.
+    rng = np.random.default_rng(seed)
+    training = np.stack([random_final(rng) for _ in range(20)])
+    final = random_final(rng) * shrink
+    errors = [icp(frame, final, trim=trim).mean_error for frame in training]
+    error, index = min_icp_error(training, final, trim=trim)
+    assert error == min(errors)
+    assert index == int(np.argmin(errors))
+    every, _ = min_icp_error(training, final, trim=trim, restarts="all")
+    assert every <= error
 
 
 def test_deterministic(rng: np.random.Generator) -> None:

@@ -24,10 +24,12 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from clothfold.envs import OdeSystem, cartpole
-from clothfold.learn._jax import jax, jnp
+from clothfold.learn._jax import jax, jnp, use_double_precision
 from clothfold.learn.gp import fit_gp
 from clothfold.learn.pilco import Layout, _augment_moments, optimise_policy, rollout, transitions
 from clothfold.learn.policies import RbfPolicy
+
+use_double_precision()
 
 
 def hand_model() -> OdeSystem:

@@ -18,11 +18,13 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from clothfold.envs import cartpole
-from clothfold.learn._jax import jax, jnp
+from clothfold.learn._jax import jax, jnp, use_double_precision
 from clothfold.learn.gp import GPConfig, fit_gp
 from clothfold.learn.pilco import Layout, _augment_moments, augment, rollout, transitions
 from clothfold.learn.pilco_cost import _task_cost
 from clothfold.learn.policies import RbfPolicy
+
+use_double_precision()
 
 
 def main() -> None:

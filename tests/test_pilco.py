@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from clothfold.cli.pilco import parse_seeds
 from clothfold.envs import cartpole, pendulum
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
-from clothfold.learn._jax import jnp
+from clothfold.learn._jax import jnp, use_double_precision
 from clothfold.learn.gp import GPConfig, fit_gp
 from clothfold.learn.moments import select
 from clothfold.learn.pilco import (
@@ -30,6 +30,8 @@ from clothfold.learn.pilco import (
     transitions,
 )
 from clothfold.learn.policies import RbfPolicy
+
+use_double_precision()
 
 TINY = PilcoConfig(horizon=1.0, n_basis=3, max_episodes=1, policy_iterations=3, gp=GPConfig(max_iterations=20))
 

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
-from clothfold.learn._jax import jax, jnp, single_threaded_blas
+from clothfold.learn._jax import jax, jnp, single_threaded_blas, use_double_precision
 from clothfold.learn.gp import GPConfig, GPModel, fit_gp
 from clothfold.learn.pilco_cost import (
     Layout,
@@ -279,6 +279,7 @@ def run_pilco(
         stop: after every episode (random ones included), whether to stop now, given the
             episodes so far; the library's own criterion (``stop_on_success``) still applies.
     """
+    use_double_precision()
     cfg = config or PilcoConfig()
     cfg.validate()
     layout = _check_system(system)

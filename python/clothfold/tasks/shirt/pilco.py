@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold.exceptions import InvalidArgumentError, ShapeError
-from clothfold.learn._jax import jax, jnp, single_threaded_blas
+from clothfold.learn._jax import jax, jnp, single_threaded_blas, use_double_precision
 from clothfold.learn.gp import GPConfig
 from clothfold.learn.pilco import EpisodeRecord, PilcoConfig, immediate_cost, run_pilco
 from clothfold.tasks.shirt.task import Episode, ShirtTask, consecutive_success
@@ -217,6 +217,7 @@ def run_shirt_pilco(
     episodes (each on the simulated cloth, from the task's start), its starting parameters
     (drawn before the first episode) and its stop, and scores every episode by ``E_m``.
     """
+    use_double_precision()
     cfg = ShirtPilcoConfig() if config is None else config
     if not isinstance(cfg, ShirtPilcoConfig):
         raise InvalidArgumentError("config: must be a ShirtPilcoConfig", "config")

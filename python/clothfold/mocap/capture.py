@@ -20,7 +20,17 @@ from clothfold._arrays import as_float_array
 from clothfold.exceptions import InvalidArgumentError, ShapeError
 from clothfold.mocap.recording import Recording, check_times
 
-__all__ = ["Capture", "CaptureConfig", "Score", "camera_ring", "capture", "score", "vertex_normals", "visible_cameras"]
+__all__ = [
+    "Calibration",
+    "Capture",
+    "CaptureConfig",
+    "Score",
+    "camera_ring",
+    "capture",
+    "score",
+    "vertex_normals",
+    "visible_cameras",
+]
 
 
 @dataclass(frozen=True)
@@ -45,6 +55,56 @@ class CaptureConfig:
     dropout_rate: float = 0.4  #: random dropouts per marker per second ...
     dropout_frames: tuple[int, int] = (1, 8)  #: ... each lasting this many frames (inclusive)
     clean_first_frame: bool = True  #: frame 0 shows every marker and no ghost (the paper's set-up)
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A rigid map from the capture's frame to another (the robot's): ``p' = R p + t``, ``R``
+    from the rotation vector ``rotation`` (rad, about the capture's origin), ``t`` =
+    ``translation`` (m). The identity when both are zero.
+
+    A calibration is estimated (e.g. by touching points seen by the capture with the robot's
+    gripper), so it carries an error; :meth:`with_error` draws one.
+    """
+
+    rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        for name in ("rotation", "translation"):
+            v = np.asarray(getattr(self, name), dtype=np.float64)
+            if v.shape != (3,) or not np.all(np.isfinite(v)):
+                raise InvalidArgumentError(f"{name}: expected 3 finite numbers, got {getattr(self, name)!r}", name)
+            object.__setattr__(self, name, tuple(float(x) for x in v))
+
+    @classmethod
+    def with_error(cls, rng: np.random.Generator, translation_sigma: float, rotation_sigma: float) -> Calibration:
+        """An estimated identity calibration off by a Gaussian error: ``translation_sigma`` (m)
+        and ``rotation_sigma`` (rad) per axis."""
+        for name, v in (("translation_sigma", translation_sigma), ("rotation_sigma", rotation_sigma)):
+            if not (np.isfinite(v) and v >= 0):
+                raise InvalidArgumentError(f"{name}: must be a finite number >= 0, got {v!r}", name)
+        rot = rng.normal(0.0, rotation_sigma, 3)
+        trans = rng.normal(0.0, translation_sigma, 3)
+        return cls(tuple(rot), tuple(trans))  # type: ignore[arg-type]
+
+    @property
+    def matrix(self) -> NDArray[np.float64]:
+        """``(3, 3)`` the rotation (Rodrigues' formula)."""
+        r = np.asarray(self.rotation)
+        angle = float(np.linalg.norm(r))
+        if angle < 1e-300:
+            return np.eye(3)
+        k = r / angle
+        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        return np.eye(3) + np.sin(angle) * kx + (1.0 - np.cos(angle)) * (kx @ kx)
+
+    def apply(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Maps points ``(..., 3)`` (NaN stays NaN)."""
+        p = as_float_array("points", points)
+        if p.shape[-1:] != (3,):
+            raise ShapeError(f"points: expected shape (..., 3), got {p.shape}", "points")
+        return p @ self.matrix.T + np.asarray(self.translation)
 
 
 @dataclass(frozen=True, eq=False)

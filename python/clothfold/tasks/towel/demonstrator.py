@@ -5,8 +5,13 @@ then up and forward so that its lower half flies out over the table, brakes, and
 so that the lower half lands flat on the table ahead of them. Each motion is a smooth path of
 both hands through keyframes drawn from :class:`SwingFamily` — duration, back-swing, swing height
 and reach, timing, and a slight asymmetry between the hands — free of any robot's limits.
-Every motion is simulated with the cloth simulator at 120 Hz, and only successful folds (fold
-quality above a threshold) are kept, as the paper records positive examples only.
+The person (:class:`clothfold.tasks.towel.person.Person`) performs only the motions their body
+allows (reach with a forward lean, hand speed): others are drawn again. Every performed motion is
+simulated in the person's own scene with the cloth simulator at 120 Hz, the towel's corners in
+the person's hands, and only the folds the person saw succeed (fold quality above a threshold)
+are kept, as the paper records positive examples only. Each kept demonstration carries the
+grips' exact paths (for diagnosis) and the hand markers the capture sees, offset from the grips
+and turning with the wrist's roll.
 
 The task frame: x forward (toward the table), y to the left, z up; the table's near edge is at
 ``x = table_near``. The towel's first grid axis runs along y (its width, between the hands), its
@@ -26,6 +31,7 @@ from clothfold.exceptions import InvalidArgumentError
 from clothfold.mocap.capture import CaptureConfig
 from clothfold.sim import Air, Cloth, Grasp, Scene, SimResult, Table, simulate_many, towel
 from clothfold.tasks.towel.metrics import fold_quality
+from clothfold.tasks.towel.person import Person, hand_markers, wrist_roll
 
 __all__ = ["TOWEL_CAPTURE", "Demonstration", "Swing", "SwingFamily", "TowelTask", "demonstrate", "simulate_swings"]
 
@@ -202,10 +208,12 @@ class Demonstration:
     Attributes:
         swing: the motion's keyframes.
         times: ``(T,)`` s, at the task's frame rate.
-        hands: ``(T, 2, 3)`` hand paths (left, right), m: the action.
+        hands: ``(T, 2, 3)`` the grips' exact paths (left, right), m: the towel's corners.
         markers: ``(T, 28, 3)`` true marker paths, m.
         positions: ``(T, N, 3)`` all particles (for the capture's occlusions), m.
-        quality: fold quality at the end of the swing.
+        quality: fold quality at the end of the swing, in the person's scene.
+        hand_markers: ``(T, 2, 3)`` the true positions of the markers on the backs of the hands.
+        roll: ``(T, 2)`` the wrists' roll, rad.
     """
 
     swing: Swing
@@ -214,6 +222,8 @@ class Demonstration:
     markers: NDArray[np.float64] = field(repr=False)
     positions: NDArray[np.float64] = field(repr=False)
     quality: float
+    hand_markers: NDArray[np.float64] = field(repr=False)
+    roll: NDArray[np.float64] = field(repr=False)
 
 
 def simulate_swings(task: TowelTask, hands: Sequence[NDArray[np.float64]]) -> list[SimResult]:
@@ -242,28 +252,47 @@ def demonstrate(
     *,
     rng: np.random.Generator,
     family: SwingFamily | None = None,
+    person: Person | None = None,
     batch: int = 8,
     max_attempts: int | None = None,
 ) -> tuple[list[Demonstration], int]:
-    """Draws motions from the family and keeps the first ``n`` whose fold quality reaches
-    ``task.min_quality``. Returns the demonstrations and how many motions were tried (at most
-    ``max_attempts``, default ``10 n``; fewer than ``n`` come back when it runs out)."""
+    """Draws motions from the family that ``person`` can perform (default :class:`Person`) and
+    keeps the first ``n`` whose fold quality in the person's scene reaches ``task.min_quality``.
+    Returns the demonstrations and how many motions were performed (at most ``max_attempts``,
+    default ``10 n``; fewer than ``n`` come back when it runs out). Motions beyond the person's
+    body are drawn again, at most 50 times each, and are not counted as performed."""
     if n < 1:
         raise InvalidArgumentError(f"n: must be >= 1, got {n}", "n")
     family = family or SwingFamily()
+    person = person or Person()
     budget = 10 * n if max_attempts is None else max_attempts
     cloth = task.cloth()
     start = cloth.positions[task.held]
     kept: list[Demonstration] = []
     attempts = 0
     while len(kept) < n and attempts < budget:
-        swings = [family.sample(rng) for _ in range(min(batch, budget - attempts))]
-        attempts += len(swings)
+        drawn = [_performable_swing(family, person, task, start, rng) for _ in range(min(batch, budget - attempts))]
+        swings = [d for d in drawn if d is not None]
+        attempts += len(drawn)
         paths = [s.hands(start, task.frame_rate) for s in swings]
         results = simulate_swings(task, [p for _, p in paths])
         for swing, (times, hands), result in zip(swings, paths, results, strict=True):
             assert result.positions is not None
             q = task.quality(cloth, result.positions[-1])
             if q >= task.min_quality and len(kept) < n:
-                kept.append(Demonstration(swing, times, hands, result.markers, result.positions, q))
+                roll = wrist_roll(times, hands, float(rng.uniform(0.25, 1.0)) * person.max_roll)
+                marks = hand_markers(person, hands, roll, task.table_near)
+                kept.append(Demonstration(swing, times, hands, result.markers, result.positions, q, marks, roll))
     return kept, attempts
+
+
+def _performable_swing(
+    family: SwingFamily, person: Person, task: TowelTask, start: NDArray[np.float64], rng: np.random.Generator
+) -> Swing | None:
+    """A motion of the family the person's body allows (None after 50 draws beyond it)."""
+    for _ in range(50):
+        swing = family.sample(rng)
+        times, hands = swing.hands(start, task.frame_rate)
+        if person.performable(times, hands, task.table_near).ok:
+            return swing
+    return None

@@ -143,16 +143,23 @@ def record_demonstrations(
     return RecordedSet(directory, names, attempts, ghosts, missing, calibration)
 
 
-def fill_missing(times: NDArray[np.float64], points: NDArray[np.float64]) -> tuple[NDArray[np.float64], int]:
+def fill_missing(
+    times: NDArray[np.float64], points: NDArray[np.float64], max_run: int | None = None
+) -> tuple[NDArray[np.float64], int]:
     """Linear interpolation in time of the samples a cleaning left missing (held constant past
-    the ends); returns the filled copy and how many samples were filled. A marker never seen is
-    an error."""
+    the ends); returns the filled copy and how many samples were filled. A marker never seen,
+    or missing for more than ``max_run`` frames in a row, is an error."""
     out = points.copy()
     missing = ~np.isfinite(out).all(axis=2)
     for k in np.flatnonzero(missing.any(axis=0)):
         seen = ~missing[:, k]
         if not seen.any():
             raise ClothfoldError(f"marker {k} was never seen in the capture")
+        if max_run is not None:
+            edges = np.diff(np.concatenate([[0], (~seen).astype(np.int8), [0]]))
+            runs = np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)
+            if runs.max() > max_run:
+                raise ClothfoldError(f"marker {k} is missing for {runs.max()} frames in a row")
         for c in range(3):
             out[missing[:, k], k, c] = np.interp(times[missing[:, k]], times[seen], out[seen, k, c])
     return out, int(missing.sum())
@@ -173,9 +180,11 @@ def _grips_from_hands(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The grips' paths in the robot's frame from the hand capture: cleaned, gaps filled, moved
     by the frame-0 marker-to-corner offset, calibrated."""
-    cleaned = clean(read_c3d(hands_c3d), n_markers=2, max_jump=max_jump, layout="free")
+    # The hands move up to ~2.5 m/s (2 cm a frame): after a few occluded frames the tracker's
+    # gate must be wider than the towel markers' to pick the hand up again.
+    cleaned = clean(read_c3d(hands_c3d), n_markers=2, max_jump=max_jump, layout="free", max_gate=0.1)
     times = cleaned.recording.times
-    hands, _ = fill_missing(times, cleaned.recording.points)
+    hands, _ = fill_missing(times, cleaned.recording.points, max_run=12)
     # Frame 0 is still and complete: each hand's marker is matched to the nearest towel marker
     # (the corner it holds); the cleaning keeps frame-0 order, so sort the hands left (+y) first.
     order = np.argsort(-hands[0, :, 1])

@@ -12,8 +12,11 @@ near edge, and may bend forward at the hips (``lean``) to reach over it. A motio
 when at every frame each hand's grip lies within arm's reach of its shoulder for some lean in
 that range, and the hands never move faster than ``max_hand_speed``.
 
-The capture sees one marker on the back of each hand (over the third metacarpal), not the grip:
-``marker_offset`` from the pinch in the hand's frame. The hand's long axis points along the arm
+The capture sees one marker on each hand, not the grip: on the thumbnail, as reach-to-grasp
+studies place them, ``marker_offset`` from the pinch (1.8 cm: 1 cm back along the thumb, 1.5 cm
+out through the nail) in the hand's frame. A marker on the back of the hand (over the third
+metacarpal, about 4.6 cm from the pinch) is the other usual place; ``docs/towel.md`` gives the
+replay measured with each. The hand's long axis points along the arm
 (shoulder to grip) and the wrist rolls about it (pronation and supination) as the swing
 flicks forward, by up to ``max_roll``; so the marker-to-grip vector turns during the motion.
 """
@@ -42,7 +45,7 @@ class Person:
             towel swing was found; 4 m/s is a generous one for an unhurried two-handed swing).
         marker_offset: the hand marker's position relative to the grip in the hand frame
             ``(along the hand towards the wrist, across the palm, out of the back of the hand)``,
-            m.
+            m (default: on the thumbnail).
         max_roll: largest wrist roll during a swing, rad (forearm pronation/supination ranges
             ±80° at rest; a swing uses a part of it).
     """
@@ -51,7 +54,7 @@ class Person:
     stand_back: float = 0.4
     lean: tuple[float, float] = (-0.15, 0.9)
     max_hand_speed: float = 4.0
-    marker_offset: tuple[float, float, float] = (0.035, 0.0, 0.03)
+    marker_offset: tuple[float, float, float] = (0.01, 0.0, 0.015)
     max_roll: float = np.radians(40.0)
 
     def __post_init__(self) -> None:

@@ -57,20 +57,28 @@ class NoisyLearnConfig:
         noise: the execution noise of every execution.
         budget: learning executions at most (every method).
         confirm: executions at most of a contender in the imitation layers.
+        rivals: contenders confirmed beside θ_top.
+        confirm_spend: executions at most spent confirming after each imitation layer.
         rl_executions: executions of each reinforcement action (``full``).
         top_executions: executions θ_top must have before the search may stop (``full``).
         returned_executions: re-executions of the returned action after learning.
         prior_sigma: the reward's noise σ assumed until it can be pooled.
+        exploration_decay: factor on the reinforcement's exploration noise after each action
+            (``full``; the paper's literal method keeps ``power.noise_decay``): each action is
+            executed several times, so the search takes fewer, and needs them to explore longer.
     """
 
     method: str = "full"
     noise: ExecutionNoise = field(default_factory=ExecutionNoise)
     budget: int = 60
-    confirm: int = 4
+    confirm: int = 3
+    rivals: int = 2
+    confirm_spend: int = 6
     rl_executions: int = 2
     top_executions: int = 4
     returned_executions: int = 10
     prior_sigma: float = 0.05
+    exploration_decay: float = 0.8
     clusters: int = 10
     variance: float = 0.99
     epsilon: float = 0.2
@@ -83,7 +91,15 @@ class NoisyLearnConfig:
     def __post_init__(self) -> None:
         if self.method not in NOISY_METHODS:
             raise InvalidArgumentError(f"method: unknown {self.method!r}, expected one of {NOISY_METHODS}", "method")
-        for name in ("budget", "confirm", "rl_executions", "top_executions", "returned_executions"):
+        for name in (
+            "budget",
+            "confirm",
+            "rivals",
+            "confirm_spend",
+            "rl_executions",
+            "top_executions",
+            "returned_executions",
+        ):
             v = getattr(self, name)
             if not isinstance(v, int | np.integer) or v < 1:
                 raise InvalidArgumentError(f"{name}: must be an integer >= 1, got {v!r}", name)
@@ -118,17 +134,20 @@ class _Run:
             self.run(ids[-1])
         return ids
 
-    def confirm(self, max_n: int) -> None:
-        """Executes contenders again, largest upper bound first, until only θ_top is left."""
-        while self.left > 0:
+    def confirm(self, max_n: int, spend: int) -> None:
+        """Executes contenders again (θ_top and its ``rivals`` strongest rivals, the one with the
+        fewest executions first) until only θ_top can be the best, each has ``max_n``
+        executions, or ``spend`` executions are spent."""
+        stop = min(self.config.budget, self.execute.count + spend)
+        while self.execute.count < stop:
             top = self.book.top
-            rivals = [i for i in self.book.contenders(max_n) if i != top]
-            if not rivals:
-                if self.book.entries[top].n < max_n and len(self.book.contenders(10**9)) > 1:
-                    self.run(top)
-                    continue
+            pool = [top] + [i for i in self.book.contenders(10**9) if i != top][: self.config.rivals]
+            if len(pool) == 1:
                 return
-            self.run(rivals[0])
+            open_ = [i for i in pool if self.book.entries[i].n < max_n]
+            if not open_:
+                return
+            self.run(min(open_, key=lambda i: (self.book.entries[i].n, -self.book.upper(i, self.book.z))))
 
 
 def _imitation(run: _Run, training: TrainingSet, rng: np.random.Generator, *, layers: str) -> dict[str, Any]:
@@ -137,7 +156,10 @@ def _imitation(run: _Run, training: TrainingSet, rng: np.random.Generator, *, la
     m = min(c.clusters, len(training.names))
     clusters = explore(training.actions, KMeansConfig(n_clusters=m), rng=rng)
     run.screen([training.actions[i] for i in clusters.representatives], "explore")
-    run.confirm(c.confirm if layers == "both" else c.budget)
+    if layers == "both":
+        run.confirm(c.confirm, c.confirm_spend)
+    else:
+        run.confirm(c.budget, c.budget)
     info: dict[str, Any] = {"pca_components": None, "expansion_draws": None}
     if layers != "both" or run.left <= 0:
         return info
@@ -156,7 +178,7 @@ def _imitation(run: _Run, training: TrainingSet, rng: np.random.Generator, *, la
         rng=rng,
     )
     run.screen(list(grown.actions), "expand")
-    run.confirm(c.confirm)
+    run.confirm(c.confirm, c.confirm_spend)
     return {"pca_components": pca.n_components, "expansion_draws": grown.draws}
 
 
@@ -177,7 +199,7 @@ def _reinforce(run: _Run, noise: ActionNoise, rng: np.random.Generator) -> None:
             return
         theta_top, r_top = book.entries[top].action, book.entries[top].mean
         theta_n, r_n = (book.entries[rl[-1]].action, book.entries[rl[-1]].mean) if rl else (theta_top, r_top)
-        scale = c.power.noise_scale * c.power.noise_decay ** len(rl)
+        scale = c.power.noise_scale * c.exploration_decay ** len(rl)
         action = modified_update(theta_n, theta_top, r_top, r_n) + noise.sample(rng, scale)
         rl.append(book.add(action, "rl"))
         for _ in range(c.rl_executions):

@@ -224,20 +224,18 @@ def load_training_set(
             grips_exact, t_exact = data["grips"], data["times"]
         except (OSError, KeyError, ValueError) as exc:
             raise InvalidArgumentError(f"demos: {c3d.with_suffix('.npz')} missing or corrupt ({exc})", "demos") from exc
+        hands_file = d / c3d.name.replace("demo_", "hands_")
+        if source == "capture" and not hands_file.is_file():
+            raise InvalidArgumentError(f"demos: {hands_file} missing", "demos")
         try:
             cleaned = clean(read_c3d(c3d), n_markers=28, max_jump=max_jump)
-            o = to_fixed(cleaned.recording.times, cleaned.recording.points)
-            if not np.all(np.isfinite(o)):
+            if not np.all(np.isfinite(cleaned.recording.points)):
                 raise ClothfoldError("gaps left unfilled")
+            o = to_fixed(cleaned.recording.times, cleaned.recording.points)
             if source == "capture":
-                hands_file = d / c3d.name.replace("demo_", "hands_")
-                if not hands_file.is_file():
-                    raise InvalidArgumentError(f"demos: {hands_file} missing", "demos")
                 t, grips = _grips_from_hands(hands_file, cleaned.recording.points[0], calibration, max_jump)
             else:
                 t, grips = t_exact, grips_exact
-        except InvalidArgumentError:
-            raise
         except ClothfoldError:
             skipped.append(c3d.stem)
             continue

@@ -160,7 +160,7 @@ class Executor:
                 "slowed": float(r.trajectory.slowed.mean()),
                 "collisions": len(r.trajectory.collisions),
                 "max_ik_error_m": float(r.trajectory.error.max()),
-                "tracking_error_m": float(np.median(r.trajectory.error)),
+                "tracking_error_m": float(np.mean(r.trajectory.error)),
                 "leftover_samples": r.leftover_samples,
             }
             with self._log.open("a") as f:

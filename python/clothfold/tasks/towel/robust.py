@@ -43,7 +43,7 @@ from clothfold.tasks.towel.rollout import RolloutConfig
 from clothfold.tasks.towel.values import ValueBook, stalled
 from clothfold.trajectory import FIXED_FRAMES
 
-__all__ = ["NOISY_METHODS", "NoisyLearnConfig", "learn_noisy"]
+__all__ = ["NOISY_METHODS", "NoisyLearnConfig", "add_returned", "learn_noisy"]
 
 NOISY_METHODS: tuple[str, ...] = ("full", "paper", "explore", "replay")
 
@@ -293,6 +293,51 @@ def learn_noisy(
     return _summary(config, seed, root, training, run, result, returned, info)
 
 
+def add_returned(
+    summary: dict[str, Any],
+    training: TrainingSet,
+    out: str | Path,
+    *,
+    noise: ExecutionNoise | None = None,
+    executions: int = 10,
+    rollout: RolloutConfig | None = None,
+    task: TowelTask | None = None,
+) -> dict[str, Any]:
+    """Gives a run of :func:`clothfold.tasks.towel.learning.learn` (the baselines executed
+    without noise, one execution per action) its ``returned`` block: its returned action
+    (``out/rollout_RRR.npz`` of ``result_rollout``) re-executed ``executions`` times under
+    ``noise``, and ``executions`` (its rollouts plus those). Rewrites ``out/summary.json``."""
+    if not isinstance(executions, int | np.integer) or executions < 1:
+        raise InvalidArgumentError(f"executions: must be an integer >= 1, got {executions!r}", "executions")
+    root = Path(out)
+    action = np.load(root / f"rollout_{summary['result_rollout']:03d}.npz")["action"].ravel()
+    with Robot(wam_torso()) as robot:
+        again = Executor(
+            task or TowelTask(),
+            robot,
+            training.finals,
+            noise or ExecutionNoise(),
+            rollout or RolloutConfig(),
+            int(summary["seed"]),
+            root,
+            stream=0x7E7,
+            prefix="returned_exec",
+        )
+        returned = [again(action, "returned", int(summary["result_rollout"])) for _ in range(executions)]
+    q = np.array([b for _, b in returned])
+    summary = {
+        **summary,
+        "executions": len(summary["rollouts"]) + executions,
+        "learning_executions": len(summary["rollouts"]),
+        "returned": {
+            "executions": [{"reward": r, "fold_quality": b} for r, b in returned],
+            "fold_rate": float(np.mean(q >= SUCCESS_QUALITY)),
+        },
+    }
+    (root / "summary.json").write_text(json.dumps(summary, indent=1))
+    return summary
+
+
 def _summary(
     config: NoisyLearnConfig,
     seed: int,
@@ -320,6 +365,7 @@ def _summary(
         "final_reward": records[-1]["reward"],
         "final_fold_quality": records[-1]["fold_quality"],
         "best_reward": max(r["reward"] for r in records),
+        "result_rollout": next(k for k, r in enumerate(records) if r["entry"] == result),
         "result_entry": result,
         "result_reward": entry.mean,
         "result_reward_sem": book.sem(result),

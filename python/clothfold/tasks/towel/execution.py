@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from clothfold.exceptions import SimulationError
 from clothfold.learn.power import ACTION_CHANNELS
 from clothfold.mocap import clean
 from clothfold.mocap.capture import capture
@@ -140,9 +141,17 @@ class Executor:
                 self._done = self._done[:k]  # the run diverged from the log: drop the rest
                 self._rewrite()
             rng = np.random.default_rng([self.seed, self.stream, k])
-            r = execute_noisy(
-                self.task, self.robot, action, self.finals, draw=self.noise.draw(rng), rng=rng, config=self.config
-            )
+            try:
+                r = execute_noisy(
+                    self.task, self.robot, action, self.finals, draw=self.noise.draw(rng), rng=rng, config=self.config
+                )
+            except SimulationError as exc:
+                # The grippers flung the towel beyond what the simulator can follow: a failed
+                # execution (reward and fold quality 0), recorded with its cause.
+                rec = {"execution": k, "phase": phase, "entry": entry, "action": digest, "reward": 0.0}
+                rec |= {"fold_quality": 0.0, "reachable": 0.0, "slowed": 0.0, "collisions": 0}
+                rec |= {"max_ik_error_m": 0.0, "tracking_error_m": 0.0, "leftover_samples": 0, "error": str(exc)}
+                return self._keep(rec)
             np.savez_compressed(
                 self.out / f"{self.prefix}_{k:04d}.npz",
                 action=r.action,
@@ -163,9 +172,16 @@ class Executor:
                 "tracking_error_m": float(np.mean(r.trajectory.error)),
                 "leftover_samples": r.leftover_samples,
             }
-            with self._log.open("a") as f:
-                f.write(json.dumps(rec) + "\n")
-            self._done.append(rec)
+            return self._keep(rec)
+        self.count += 1
+        self.records.append(rec)
+        return float(rec["reward"]), float(rec["fold_quality"])
+
+    def _keep(self, rec: dict[str, Any]) -> tuple[float, float]:
+        """Appends a new execution's record to the log (on disk first) and to the run."""
+        with self._log.open("a") as f:
+            f.write(json.dumps(rec) + "\n")
+        self._done.append(rec)
         self.count += 1
         self.records.append(rec)
         return float(rec["reward"]), float(rec["fold_quality"])

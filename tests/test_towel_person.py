@@ -168,3 +168,31 @@ def test_loading_bad_demonstrations_names_the_argument(tmp_path) -> None:
     (tmp_path / "demo_000.c3d").write_bytes(b"garbage")
     with pytest.raises(InvalidArgumentError, match="corrupt"):
         load_training_set(tmp_path)
+
+
+@pytest.mark.slow
+def test_recorded_session_gives_theta_from_the_hand_capture(tmp_path) -> None:
+    from clothfold.tasks.towel.dataset import record_demonstrations
+    from clothfold.tasks.towel.demonstrator import TowelTask
+
+    small = TowelTask(nx=10, ny=6)
+    rec = record_demonstrations(tmp_path, 2, seed=5, task=small, progress=False)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["n"] == 2 and 0 < manifest["person_success_rate"] <= 1
+    assert (tmp_path / "hands_000.c3d").is_file()
+    data = np.load(tmp_path / "demo_000.npz")
+    # The hand markers sit the marker offset away from the grips, which hold the corners.
+    off = np.linalg.norm(data["hand_markers"] - data["grips"], axis=2)
+    np.testing.assert_allclose(off, np.linalg.norm(manifest["person"]["marker_offset"]), rtol=1e-9)
+    cap = load_training_set(tmp_path)
+    exact = load_training_set(tmp_path, source="exact")
+    assert cap.names == exact.names == rec.names
+    a = cap.actions.reshape(2, 150, 7)
+    b = exact.actions.reshape(2, 150, 7)
+    np.testing.assert_allclose(a[..., 0], b[..., 0], atol=1 / 120)
+    err = np.linalg.norm(a[..., 1:4] - b[..., 1:4], axis=2)
+    # At the still first frame only the calibration's error remains (a few mm); later the wrist's
+    # turn of the marker offset adds at most the offset's length twice, plus the capture noise.
+    assert err[:, 0].max() < 0.01
+    assert 0 < err.max() < 2 * np.linalg.norm(manifest["person"]["marker_offset"]) + 0.01
+    np.testing.assert_array_equal(cap.observations, exact.observations)

@@ -51,10 +51,16 @@ def _quartiles(values: Sequence[float]) -> dict[str, float | int | None]:
     return {"n": int(v.size), "median": float(med), "q1": float(q1), "q3": float(q3)}
 
 
+def _methods(runs: Sequence[dict[str, Any]]) -> list[str]:
+    """The methods of ``runs``: the known ones in the page's order, then any other."""
+    seen = list(dict.fromkeys(r["method"] for r in runs))
+    return [m for m in _LABELS if m in seen] + [m for m in seen if m not in _LABELS]
+
+
 def method_table(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per method (see the module's doc)."""
     rows = []
-    for method in dict.fromkeys(r["method"] for r in runs):
+    for method in _methods(runs):
         mine = [r for r in runs if r["method"] == method]
         ex = [e for r in mine for e in r["returned"]["executions"]]
         folds = sum(e["fold_quality"] >= 0.9 for e in ex)
@@ -81,7 +87,7 @@ def paired_tests(runs: Sequence[dict[str, Any]], against: str = "full") -> list[
     returned fold rate is greater than each other method's."""
     rate = {(r["method"], r["seed"]): r["returned"]["fold_rate"] for r in runs}
     out = []
-    for other in dict.fromkeys(r["method"] for r in runs):
+    for other in _methods(runs):
         if other == against:
             continue
         seeds = sorted(s for (m, s) in rate if m == against and (other, s) in rate)
@@ -159,7 +165,7 @@ def _figure(runs: Sequence[dict[str, Any]], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    methods = list(dict.fromkeys(r["method"] for r in runs))
+    methods = _methods(runs)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     rates = [[100 * r["returned"]["fold_rate"] for r in runs if r["method"] == m] for m in methods]
     axes[0].boxplot(rates, tick_labels=methods)

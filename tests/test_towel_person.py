@@ -196,3 +196,33 @@ def test_recorded_session_gives_theta_from_the_hand_capture(tmp_path) -> None:
     assert err[:, 0].max() < 0.01
     assert 0 < err.max() < 2 * np.linalg.norm(manifest["person"]["marker_offset"]) + 0.01
     np.testing.assert_array_equal(cap.observations, exact.observations)
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_joint_tracker_respects_its_limits_and_follows_slow_paths(seed: int) -> None:
+    from clothfold.tasks.towel.limits import track
+
+    rng = np.random.default_rng(seed)
+    times = np.arange(241) / 120.0
+    vmax, amax = np.array([2.0, 3.0]), np.array([10.0, 20.0])
+    # A reference that jumps: the tracker lags within its limits.
+    ref = np.cumsum(rng.normal(0, 0.05, (241, 2)), axis=0)
+    q, held = track(ref, times, vmax, amax)
+    v = np.diff(q, axis=0) * 120.0
+    assert np.all(np.abs(v) <= vmax * (1 + 1e-9))
+    assert np.all(np.abs(np.diff(np.vstack([np.zeros(2), v]), axis=0)) * 120.0 <= amax * (1 + 1e-9))
+    # A slow, smooth reference starting at rest is followed exactly.
+    slow = 0.2 * (1 - np.cos(np.pi * times / 2))[:, None] * np.array([1.0, -1.0])
+    q2, held2 = track(slow, times, vmax, amax)
+    np.testing.assert_allclose(q2, slow, atol=1e-3)
+    # A step of d: reached without overshoot, in about the time-optimal time (accelerate, coast
+    # at the speed limit when d > vmax² / a, brake).
+    d = 0.5
+    step = np.full((241, 2), d)
+    step[0] = 0.0
+    q3, _ = track(step, times, vmax, amax)
+    assert np.all(q3 <= d + 1e-9)
+    optimal = np.where(d > vmax**2 / amax, d / vmax + vmax / amax, 2 * np.sqrt(d / amax))
+    reached = np.argmax(np.abs(q3 - d) < 1e-3, axis=0) / 120.0
+    assert np.all(np.abs(reached - optimal) < 0.05)

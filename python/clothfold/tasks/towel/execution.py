@@ -26,6 +26,7 @@ from clothfold.robot import Robot
 from clothfold.robot.trajectory import solve_trajectory
 from clothfold.tasks.towel.dataset import fill_missing
 from clothfold.tasks.towel.demonstrator import TowelTask
+from clothfold.tasks.towel.limits import WAM_ACCELERATION, limit_acceleration
 from clothfold.tasks.towel.noise import ExecutionDraw, ExecutionNoise, start_cloth
 from clothfold.tasks.towel.rollout import Rollout, RolloutConfig, action_hands, simulate_towel
 from clothfold.trajectory import FIXED_FRAMES, to_fixed
@@ -42,14 +43,19 @@ def execute_noisy(
     draw: ExecutionDraw,
     rng: np.random.Generator,
     config: RolloutConfig | None = None,
+    acceleration: ArrayLike | None = WAM_ACCELERATION,
 ) -> Rollout:
     """Executes ``action`` with the perturbations ``draw`` and rewards it against
-    ``training_finals (S, 28, 3)``; ``rng`` drives the IK's restarts and the capture."""
+    ``training_finals (S, 28, 3)``; ``rng`` drives the IK's restarts and the capture. The
+    joints track the IK's path within ``acceleration`` (rad/s² per arm joint; ``None``: the
+    speed limits only, as the IK applies them)."""
     config = config or RolloutConfig()
     nominal = np.asarray(action, dtype=np.float64).reshape(-1, ACTION_CHANNELS)
     jittered = nominal + draw.jitter.reshape(nominal.shape) if nominal.shape[0] == FIXED_FRAMES else nominal
     times, targets = action_hands(jittered, task.frame_rate)
     traj = solve_trajectory(robot, targets, times, orientation=config.orientation, method=config.ik_method, rng=rng)
+    if acceleration is not None:
+        traj = limit_acceleration(robot, traj, acceleration)
     cloth, _ = start_cloth(task.cloth(), task.held, np.asarray(traj.achieved[0]), draw)
     result = simulate_towel(task, cloth, robot, traj, float(times[-1]), robot_body=config.robot_body)
     assert result.positions is not None
@@ -115,6 +121,7 @@ class Executor:
     out: Path
     stream: int = 0xE8EC
     prefix: str = "exec"
+    acceleration: tuple[float, ...] | None = WAM_ACCELERATION
     count: int = 0
     records: list[dict[str, Any]] = field(default_factory=list)
     _done: list[dict[str, Any]] = field(default_factory=list, repr=False)
@@ -143,7 +150,14 @@ class Executor:
             rng = np.random.default_rng([self.seed, self.stream, k])
             try:
                 r = execute_noisy(
-                    self.task, self.robot, action, self.finals, draw=self.noise.draw(rng), rng=rng, config=self.config
+                    self.task,
+                    self.robot,
+                    action,
+                    self.finals,
+                    draw=self.noise.draw(rng),
+                    rng=rng,
+                    config=self.config,
+                    acceleration=self.acceleration,
                 )
             except SimulationError as exc:
                 # The grippers flung the towel beyond what the simulator can follow: a failed

@@ -23,6 +23,7 @@ from clothfold.tasks.towel.dataset import load_training_set
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.execution import Executor
 from clothfold.tasks.towel.learning import SUCCESS_QUALITY
+from clothfold.tasks.towel.limits import WAM_ACCELERATION
 from clothfold.tasks.towel.noise import ExecutionNoise
 from clothfold.tasks.towel.rollout import RolloutConfig
 
@@ -49,6 +50,7 @@ def replay_demonstrations(
     seed: int = 0,
     task: TowelTask | None = None,
     rollout: RolloutConfig | None = None,
+    acceleration: tuple[float, ...] | None = WAM_ACCELERATION,
     figure: bool = True,
 ) -> dict[str, Any]:
     """Executes every demonstration of ``demos`` directly on the robot (see the module's doc);
@@ -64,7 +66,9 @@ def replay_demonstrations(
     root = Path(out)
     entries = []
     with Robot(wam_torso()) as robot:
-        run = Executor(task, robot, training.finals, noise, rollout, seed, root / "executions")
+        run = Executor(
+            task, robot, training.finals, noise, rollout, seed, root / "executions", acceleration=acceleration
+        )
         for i, name in enumerate(training.names):
             for _ in range(executions):
                 run(training.actions[i], "replay", i)
@@ -91,6 +95,9 @@ def replay_demonstrations(
         "executions_per_demonstration": executions,
         "executions": len(run.records),
         "noise": noise.__dict__,
+        "ik_method": rollout.ik_method,
+        "orientation": rollout.orientation,
+        "acceleration": acceleration,
         "skipped_demonstrations": training.skipped,
         "fold_rate": folds / len(run.records),
         "fold_rate_95ci": wilson(folds, len(run.records)),

@@ -38,6 +38,7 @@ from clothfold.robot import Robot, wam_torso
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.execution import Executor
 from clothfold.tasks.towel.learning import SUCCESS_QUALITY, TrainingSet
+from clothfold.tasks.towel.limits import WAM_ACCELERATION
 from clothfold.tasks.towel.noise import ExecutionNoise
 from clothfold.tasks.towel.rollout import RolloutConfig
 from clothfold.tasks.towel.values import ValueBook, stalled
@@ -63,6 +64,7 @@ class NoisyLearnConfig:
         top_executions: executions θ_top must have before the search may stop (``full``).
         returned_executions: re-executions of the returned action after learning.
         prior_sigma: the reward's noise σ assumed until it can be pooled.
+        acceleration: the arms' joint acceleration limits, rad/s² (``None``: speed limits only).
         exploration_decay: factor on the reinforcement's exploration noise after each action
             (``full``; the paper's literal method keeps ``power.noise_decay``): each action is
             executed several times, so the search takes fewer, and needs them to explore longer.
@@ -79,6 +81,7 @@ class NoisyLearnConfig:
     returned_executions: int = 10
     prior_sigma: float = 0.05
     exploration_decay: float = 0.8
+    acceleration: tuple[float, ...] | None = WAM_ACCELERATION
     clusters: int = 10
     variance: float = 0.99
     epsilon: float = 0.2
@@ -261,7 +264,16 @@ def learn_noisy(
     root = Path(out)
     rng = np.random.default_rng(seed)
     with Robot(wam_torso()) as robot:
-        executor = Executor(config.task, robot, training.finals, config.noise, config.rollout, seed, root)
+        executor = Executor(
+            config.task,
+            robot,
+            training.finals,
+            config.noise,
+            config.rollout,
+            seed,
+            root,
+            acceleration=config.acceleration,
+        )
         run = _Run(config, executor)
         info: dict[str, Any] = {"pca_components": None, "expansion_draws": None}
         if config.method == "replay":
@@ -288,6 +300,7 @@ def learn_noisy(
             root,
             stream=0x7E7,
             prefix="returned_exec",
+            acceleration=config.acceleration,
         )
         returned = [again(book.entries[result].action, "returned", result) for _ in range(config.returned_executions)]
     return _summary(config, seed, root, training, run, result, returned, info)
@@ -403,6 +416,8 @@ def _summary(
             "power": asdict(config.power),
             "observe": config.rollout.observe,
             "orientation": config.rollout.orientation,
+            "ik_method": config.rollout.ik_method,
+            "acceleration": config.acceleration,
         },
     }
     (root / "summary.json").write_text(json.dumps(summary, indent=1))

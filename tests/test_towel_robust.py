@@ -45,7 +45,7 @@ def _value(action: np.ndarray) -> float:
 def fake_robot(monkeypatch):
     calls = []
 
-    def fake(task, robot, action, finals, *, draw, rng, config):
+    def fake(task, robot, action, finals, *, draw, rng, config, acceleration):
         a = np.asarray(action, dtype=np.float64)
         r = _value(a) + SIGMA * float(rng.standard_normal())
         calls.append(r)

@@ -23,7 +23,7 @@ from clothfold.mocap import clean
 from clothfold.mocap.capture import capture
 from clothfold.registration import reward
 from clothfold.robot import Robot
-from clothfold.robot.trajectory import solve_trajectory
+from clothfold.robot.joint_trajectory import solve_trajectory
 from clothfold.tasks.towel.dataset import fill_missing
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.limits import WAM_ACCELERATION, limit_acceleration

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.robot import Robot
 from clothfold.robot.description import SIDES
-from clothfold.robot.trajectory import JointTrajectory
+from clothfold.robot.joint_trajectory import JointTrajectory
 
 __all__ = ["WAM_ACCELERATION", "limit_acceleration", "track"]
 

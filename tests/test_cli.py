@@ -58,13 +58,14 @@ def test_python_m_clothfold_help_lists_every_command() -> None:
 
 def test_cli_demo_runs_the_main_job(tmp_path: Path) -> None:
     out = subprocess.run(
-        [sys.executable, "-m", "clothfold", "demo", "--n", "12", "--max-rollouts", "2", "--out", str(tmp_path), "-q"],
+        [sys.executable, "-m", "clothfold", "demo", "--n", "6", "--budget", "12", "--returned-executions", "2"]
+        + ["--out", str(tmp_path), "-q"],
         capture_output=True,
         text=True,
         check=True,
         timeout=900,
     )
-    assert out.stdout.strip().splitlines()[-1].startswith("main job: 12 demonstrations")
+    assert out.stdout.strip().splitlines()[-1].startswith("main job: 6 demonstrations")
     assert (tmp_path / "run" / "summary.json").exists()
 
 

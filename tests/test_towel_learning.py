@@ -87,5 +87,5 @@ def test_cli_reports_an_empty_demo_directory(tmp_path) -> None:
         text=True,
     )
     assert out.returncode == 2
-    assert "no usable demonstrations" in out.stderr
+    assert "demos:" in out.stderr
     assert "Traceback" not in out.stderr

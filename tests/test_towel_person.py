@@ -201,7 +201,7 @@ def test_recorded_session_gives_theta_from_the_hand_capture(tmp_path) -> None:
 @settings(max_examples=10, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_joint_tracker_respects_its_limits_and_follows_slow_paths(seed: int) -> None:
-    from clothfold.tasks.towel.limits import track
+    from clothfold.robot.acceleration import track
 
     rng = np.random.default_rng(seed)
     times = np.arange(241) / 120.0
@@ -211,11 +211,13 @@ def test_joint_tracker_respects_its_limits_and_follows_slow_paths(seed: int) -> 
     q, held = track(ref, times, vmax, amax)
     v = np.diff(q, axis=0) * 120.0
     assert np.all(np.abs(v) <= vmax * (1 + 1e-9))
+    assert held.any()
     assert np.all(np.abs(np.diff(np.vstack([np.zeros(2), v]), axis=0)) * 120.0 <= amax * (1 + 1e-9))
     # A slow, smooth reference starting at rest is followed exactly.
     slow = 0.2 * (1 - np.cos(np.pi * times / 2))[:, None] * np.array([1.0, -1.0])
     q2, held2 = track(slow, times, vmax, amax)
     np.testing.assert_allclose(q2, slow, atol=1e-3)
+    assert not held2.any()
     # A step of d: reached without overshoot, in about the time-optimal time (accelerate, coast
     # at the speed limit when d > vmax² / a, brake).
     d = 0.5

@@ -71,17 +71,20 @@ def test_replay_rejects_bad_arguments(tmp_path) -> None:
 
 
 def test_commands_name_the_bad_argument(tmp_path, capsys) -> None:
-    from clothfold.tasks.towel.commands import main
+    from clothfold.cli import main
 
-    assert main(["replay", "--demos", str(tmp_path / "none"), "--out", str(tmp_path / "o")]) == 2
+    assert main(["towel", "replay", "--demos", str(tmp_path / "none"), "--out", str(tmp_path / "o")]) == 2
     assert "demos" in capsys.readouterr().err
-    assert main(["learn", "--demos", str(tmp_path), "--out", str(tmp_path / "o"), "--budget", "0"]) == 2
+    assert main(["towel", "learn", "--demos", str(tmp_path), "--out", str(tmp_path / "o"), "--budget", "0"]) == 2
     assert "budget" in capsys.readouterr().err
-    assert main(["replay", "--demos", str(tmp_path), "--out", str(tmp_path / "o"), "--hang-tilt", "-1"]) == 2
+    assert main(["towel", "replay", "--demos", str(tmp_path), "--out", str(tmp_path / "o"), "--hang-tilt", "-1"]) == 2
     assert "hang_tilt" in capsys.readouterr().err
-    assert main(["replay", "--demos", str(tmp_path), "--out", str(tmp_path / "o"), "--executions", "0"]) == 2
+    assert main(["towel", "replay", "--demos", str(tmp_path), "--out", str(tmp_path / "o"), "--executions", "0"]) == 2
     assert "executions" in capsys.readouterr().err
-    assert main(["learn", "--demos", str(tmp_path), "--out", str(tmp_path / "o"), "--returned-executions", "0"]) == 2
+    assert (
+        main(["towel", "learn", "--demos", str(tmp_path), "--out", str(tmp_path / "o"), "--returned-executions", "0"])
+        == 2
+    )
     assert "returned_executions" in capsys.readouterr().err
-    assert main(["results", "--sweep", str(tmp_path), "--page", str(tmp_path / "p.md")]) == 2
+    assert main(["towel", "results", "--sweep", str(tmp_path), "--page", str(tmp_path / "p.md")]) == 2
     assert "sweep" in capsys.readouterr().err

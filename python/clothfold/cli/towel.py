@@ -1,11 +1,14 @@
-"""``clothfold demo``, ``clothfold demos`` and ``clothfold towel {learn,sweep,sweep-readme,regressors}``:
-the towel momentum fold's commands."""
+"""``clothfold demos`` and ``clothfold towel {sweep,sweep-readme,regressors}``, with ``clothfold demo``
+and ``clothfold towel {replay,learn,results}`` from :mod:`clothfold.cli.towel_noise`: the towel
+momentum fold's commands."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
+
+from clothfold.cli import towel_noise
 
 #: The towel learning methods (``clothfold.tasks.towel.learning.METHODS``, named here so that the
 #: parser does not import the learning stack).
@@ -16,13 +19,7 @@ __all__ = ["TOWEL_METHODS", "add_parser"]
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Adds ``demo``, ``demos`` and ``towel`` to the ``clothfold`` command."""
-    demo = sub.add_parser("demo", help="run the main job on its embedded defaults")
-    demo.add_argument("--out", type=Path, default=Path("runs/demo"))
-    demo.add_argument("--n", type=int, default=80, help="demonstrations (default 80)")
-    demo.add_argument("--seed", type=int, default=0)
-    demo.add_argument("--max-rollouts", type=int, default=20, help="reinforcement rollouts at most (default 20)")
-    demo.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
-    demo.set_defaults(func=_demo)
+    towel_noise.add_demo(sub)
     dm = sub.add_parser("demos", help="synthesise towel-fold demonstrations and capture them to C3D")
     dm.add_argument("--n", type=int, default=80, help="successful demonstrations to keep (default 80)")
     dm.add_argument("--seed", type=int, default=0)
@@ -30,18 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     dm.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     dm.set_defaults(func=_demos)
     towel = sub.add_parser("towel", help="the towel momentum fold").add_subparsers(dest="towel", required=True)
-    tl = towel.add_parser("learn", help="explore, expand and reinforce from recorded demonstrations")
-    tl.add_argument("--demos", type=Path, required=True, help="directory written by 'clothfold demos'")
-    tl.add_argument("--seed", type=int, default=0)
-    tl.add_argument("--out", type=Path, required=True, help="run directory (summary.json, rollouts)")
-    tl.add_argument("--max-rollouts", type=int, default=20, help="reinforcement rollouts at most (default 20)")
-    tl.add_argument("--method", choices=TOWEL_METHODS, default="full", help="the paper's method or a baseline")
-    tl.add_argument("--observe", choices=("capture", "exact"), default="capture", help="how rollouts are observed")
-    tl.add_argument(
-        "--evaluations", type=int, default=0, help="re-executions of the returned action with jitter (default 0)"
-    )
-    tl.add_argument("--jitter", type=float, default=0.001, help="their execution jitter, m (default 0.001)")
-    tl.set_defaults(func=_towel_learn)
+    towel_noise.add_parsers(towel)
     sw = towel.add_parser("sweep", help="the full method and the baselines over seeds, in parallel processes")
     sw.add_argument("--seeds", type=int, default=20, help="seeds 0 .. N-1 (default 20)")
     sw.add_argument("--workers", type=int, default=2, help="runs at a time (default 2)")
@@ -69,23 +55,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     tr.set_defaults(func=_towel_regressors)
 
 
-def _demo(args: argparse.Namespace) -> int:
-    from clothfold.tasks.towel.pipeline import run_main_job
-
-    r = run_main_job(args.out, n_demos=args.n, seed=args.seed, progress=not args.quiet, max_rollouts=args.max_rollouts)
-    print(
-        f"main job: {r['demonstrations']} demonstrations ({r['usable_after_cleaning']} usable after cleaning), "
-        f"{r['capture']['rollouts']} rollouts, best reward {r['capture']['best_reward']:.4f}, converged at "
-        f"{r['capture']['converged_at']}, final fold quality {r['capture']['final_fold_quality']:.3f} "
-        f"(exact markers: converged at {r['exact']['converged_at']}, final fold quality "
-        f"{r['exact']['final_fold_quality']:.3f}), fold error after finishing "
-        f"{100 * r['fold_error_after_finishing_m']:.1f} cm, {r['seconds']['total']:.0f} s -> {args.out}"
-    )
-    return 0
-
-
 def _demos(args: argparse.Namespace) -> int:
-    from clothfold.tasks.towel.record import record_demonstrations
+    from clothfold.tasks.towel.dataset import record_demonstrations
 
     rec = record_demonstrations(args.out, args.n, seed=args.seed, progress=not args.quiet)
     print(
@@ -93,36 +64,6 @@ def _demos(args: argparse.Namespace) -> int:
         f"{rec.missing_samples} missing samples -> {rec.directory}"
     )
     return 0 if len(rec.names) == args.n else 1
-
-
-def _towel_learn(args: argparse.Namespace) -> int:
-    from clothfold.exceptions import ClothfoldError
-    from clothfold.learn import PowerConfig
-    from clothfold.tasks.towel.learning import LearnConfig, learn, load_training_set
-    from clothfold.tasks.towel.rollout import RolloutConfig
-
-    try:
-        training = load_training_set(args.demos)
-        config = LearnConfig(
-            method=args.method,
-            power=PowerConfig(max_rollouts=args.max_rollouts),
-            rollout=RolloutConfig(observe=args.observe),
-            evaluations=args.evaluations,
-            evaluation_jitter=args.jitter,
-        )
-        summary = learn(training, seed=args.seed, out=args.out, config=config)
-    except ClothfoldError as exc:
-        print(f"clothfold towel learn: {exc}", file=sys.stderr)
-        return 2
-    evaluated = summary["evaluation"]
-    print(
-        f"{len(summary['rollouts'])} rollouts, best reward {summary['best_reward']:.4f}, "
-        f"converged at {summary['converged_at']}, final fold quality {summary['final_fold_quality']:.3f}, "
-        f"returned action's {summary['result_fold_quality']:.3f}"
-        + ("" if evaluated is None else f" ({100 * evaluated['success_rate']:.0f} % of jittered re-executions fold)")
-        + f" -> {args.out}"
-    )
-    return 0
 
 
 def _towel_sweep(args: argparse.Namespace) -> int:

@@ -69,6 +69,10 @@ WAM_GRASP_OFFSET = 0.12
 #: Joint speed limits, rad/s. Not in the sources gathered in ROBOTS.md: a conservative
 #: assumption (slower proximal joints), to be replaced by the manual's figures when known.
 WAM_VELOCITY: tuple[float, ...] = (2.0, 2.0, 2.0, 2.0, 3.0, 3.0, 3.0)
+#: Joint acceleration limits, rad/s². Not in the sources gathered in ROBOTS.md either: a
+#: conservative assumption (10 for the four proximal joints, 20 for the wrist), used by
+#: :mod:`clothfold.robot.acceleration`.
+WAM_ACCELERATION: tuple[float, ...] = (10.0, 10.0, 10.0, 10.0, 20.0, 20.0, 20.0)
 #: A neutral pose: hand in front of the shoulder, elbow bent, pointing down and forward.
 WAM_NEUTRAL: tuple[float, ...] = (0.0, 0.6, 0.0, 1.9, 0.0, 0.6, 0.0)
 

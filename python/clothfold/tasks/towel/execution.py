@@ -23,10 +23,10 @@ from clothfold.mocap import clean
 from clothfold.mocap.capture import capture
 from clothfold.registration import reward
 from clothfold.robot import Robot
+from clothfold.robot.acceleration import WAM_ACCELERATION, limit_acceleration
 from clothfold.robot.joint_trajectory import solve_trajectory
 from clothfold.tasks.towel.dataset import fill_missing
 from clothfold.tasks.towel.demonstrator import TowelTask
-from clothfold.tasks.towel.limits import WAM_ACCELERATION, limit_acceleration
 from clothfold.tasks.towel.noise import ExecutionDraw, ExecutionNoise, start_cloth
 from clothfold.tasks.towel.rollout import Rollout, RolloutConfig, action_hands, simulate_towel
 from clothfold.trajectory import FIXED_FRAMES, to_fixed

@@ -151,9 +151,10 @@ def regressor_figure_job(demos: str | Path, out: str | Path, *, seed: int = 0) -
     import numpy as np
 
     from clothfold.tasks.towel.analysis import compare_regressors
+    from clothfold.tasks.towel.dataset import load_training_set as load_session
     from clothfold.tasks.towel.figures import regressors_figure
 
-    training = load_training_set(demos)
+    training = load_session(demos)
     scores = compare_regressors(training.observations, training.actions, rng=np.random.default_rng(seed))
     path = Path(out)
     regressors_figure(scores).savefig(path, dpi=110)

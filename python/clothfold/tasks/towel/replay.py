@@ -19,11 +19,11 @@ import numpy as np
 
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.robot import Robot, wam_torso
+from clothfold.robot.acceleration import WAM_ACCELERATION
 from clothfold.tasks.towel.dataset import load_training_set
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.execution import Executor
 from clothfold.tasks.towel.learning import SUCCESS_QUALITY
-from clothfold.tasks.towel.limits import WAM_ACCELERATION
 from clothfold.tasks.towel.noise import ExecutionNoise
 from clothfold.tasks.towel.rollout import RolloutConfig
 

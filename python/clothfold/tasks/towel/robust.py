@@ -35,10 +35,10 @@ from clothfold.exceptions import InvalidArgumentError
 from clothfold.learn import ActionNoise, KMeansConfig, PowerConfig, RBFRegressor, expand, explore, fit_pca
 from clothfold.learn.power import converged, modified_update
 from clothfold.robot import Robot, wam_torso
+from clothfold.robot.acceleration import WAM_ACCELERATION
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.execution import Executor
 from clothfold.tasks.towel.learning import SUCCESS_QUALITY, TrainingSet
-from clothfold.tasks.towel.limits import WAM_ACCELERATION
 from clothfold.tasks.towel.noise import ExecutionNoise
 from clothfold.tasks.towel.rollout import RolloutConfig
 from clothfold.tasks.towel.values import ValueBook, stalled

@@ -19,14 +19,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold.exceptions import InvalidArgumentError
-from clothfold.robot import Robot
 from clothfold.robot.description import SIDES
 from clothfold.robot.joint_trajectory import JointTrajectory
+from clothfold.robot.kinematics import Robot
+from clothfold.robot.models import WAM_ACCELERATION
 
 __all__ = ["WAM_ACCELERATION", "limit_acceleration", "track"]
-
-#: Joint acceleration limits of one WAM arm, rad/s² (an assumption: see the module's doc).
-WAM_ACCELERATION: tuple[float, ...] = (10.0, 10.0, 10.0, 10.0, 20.0, 20.0, 20.0)
 
 
 def track(

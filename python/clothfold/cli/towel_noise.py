@@ -1,6 +1,6 @@
-"""Commands of the towel fold under execution noise: ``replay``, ``learn``, ``results`` and
-``demo``. :func:`add_parsers` adds them to a parser's subcommands (the ``clothfold towel``
-group); ``python -m clothfold.tasks.towel.commands COMMAND ...`` runs them directly.
+"""``clothfold demo`` and ``clothfold towel {replay,learn,results}``: the towel fold under
+execution noise. :func:`add_demo` adds the main job, :func:`add_parsers` the ``towel`` group's
+commands.
 
 Bad input (a missing or corrupt demonstration directory, a negative spread, zero executions)
 ends with a message naming the argument and exit status 2.
@@ -11,14 +11,15 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["add_parsers", "main"]
+__all__ = ["METHODS", "add_demo", "add_parsers"]
 
-#: Methods of ``learn`` (clothfold.tasks.towel.robust.NOISY_METHODS, named here so that the parser
-#: does not import the learning stack).
-METHODS = ("full", "paper", "explore", "replay")
+#: Methods of ``learn``: those of clothfold.tasks.towel.robust.NOISY_METHODS, then the noiseless
+#: baselines of clothfold.tasks.towel.learning (named here so that the parser does not import the
+#: learning stack).
+METHODS = ("full", "paper", "explore", "replay", "power_importance", "rl_random")
+NOISY = METHODS[:4]
 
 
 def _noise_args(p: argparse.ArgumentParser) -> None:
@@ -32,7 +33,7 @@ def _noise_args(p: argparse.ArgumentParser) -> None:
 
 
 def _setup(args: argparse.Namespace):
-    from clothfold.tasks.towel.limits import WAM_ACCELERATION
+    from clothfold.robot.acceleration import WAM_ACCELERATION
     from clothfold.tasks.towel.noise import ExecutionNoise
     from clothfold.tasks.towel.rollout import RolloutConfig
 
@@ -83,7 +84,7 @@ def _learn(args: argparse.Namespace) -> int:
     try:
         noise, rollout, acc = _setup(args)
         config = NoisyLearnConfig(
-            method=args.method,
+            method=args.method if args.method in NOISY else "full",
             noise=noise,
             budget=args.budget,
             returned_executions=args.returned_executions,
@@ -91,10 +92,15 @@ def _learn(args: argparse.Namespace) -> int:
             rollout=rollout,
             acceleration=acc,
         )
-        s = learn_noisy(load_training_set(args.demos), seed=args.seed, out=args.out, config=config)
+        training = load_training_set(args.demos)
+        if args.method in NOISY:
+            s = learn_noisy(training, seed=args.seed, out=args.out, config=config)
+        else:
+            s = _baseline(args, training, noise, rollout)
     except ClothfoldError as exc:
         return _fail("learn", exc)
-    values_figure(s).savefig(Path(args.out) / "fig6_values.png", dpi=110)
+    if s["values"]:
+        values_figure(s).savefig(Path(args.out) / "fig6_values.png", dpi=110)
     print(
         f"{args.method}: {s['executions']} executions ({s['learning_executions']} learning), converged at "
         f"{s['converged_at']}, returned action's value {s['result_reward']:.3f} ± {s['result_reward_sem']:.3f} "
@@ -102,6 +108,19 @@ def _learn(args: argparse.Namespace) -> int:
         f"{100 * s['returned']['fold_rate']:.0f} % -> {args.out}"
     )
     return 0
+
+
+def _baseline(args: argparse.Namespace, training, noise, rollout):
+    """A noiseless baseline of clothfold.tasks.towel.learning, its result re-executed under noise."""
+    from clothfold.learn import PowerConfig
+    from clothfold.tasks.towel.learning import LearnConfig, learn
+    from clothfold.tasks.towel.robust import add_returned
+
+    config = LearnConfig(method=args.method, power=PowerConfig(max_rollouts=args.max_rollouts), rollout=rollout)
+    s = learn(training, seed=args.seed, out=args.out, config=config)
+    s = add_returned(s, training, args.out, noise=noise, executions=args.returned_executions, rollout=rollout)
+    s.setdefault("values", [])
+    return {**s, "result_reward_sem": float("nan"), "sigma": float("nan")}
 
 
 def _results(args: argparse.Namespace) -> int:
@@ -123,7 +142,14 @@ def _demo(args: argparse.Namespace) -> int:
     from clothfold.tasks.towel.noisy_job import run_noisy_job
 
     try:
-        r = run_noisy_job(args.out, n_demos=args.n, seed=args.seed, budget=args.budget, progress=not args.quiet)
+        r = run_noisy_job(
+            args.out,
+            n_demos=args.n,
+            seed=args.seed,
+            budget=args.budget,
+            returned_executions=args.returned_executions,
+            progress=not args.quiet,
+        )
     except ClothfoldError as exc:
         return _fail("demo", exc)
     lo, hi = r["replay_fold_rate_95ci"]
@@ -138,7 +164,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
-    """Adds ``replay``, ``learn``, ``results`` and ``demo`` to ``sub``."""
+    """Adds ``replay``, ``learn`` and ``results`` to the ``towel`` group ``sub``."""
     rp = sub.add_parser("replay", help="every demonstration executed directly on the robot, no learning")
     rp.add_argument("--demos", type=Path, required=True, help="directory of recorded demonstrations")
     rp.add_argument("--out", type=Path, required=True, help="directory for replay.json, replay.md, replay.png")
@@ -161,22 +187,15 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     rs.add_argument("--sweep", type=Path, required=True, help="directory with METHOD/seed_SS/summary.json")
     rs.add_argument("--page", type=Path, default=Path("docs/towel_results.md"))
     rs.set_defaults(func=_results)
+
+
+def add_demo(sub: argparse._SubParsersAction) -> None:
+    """Adds ``demo`` (``make demo``) to the ``clothfold`` command."""
     dm = sub.add_parser("demo", help="the main job under noise: demonstrations, replay, learning, Fig. 6")
     dm.add_argument("--out", type=Path, default=Path("runs/demo"))
     dm.add_argument("--n", type=int, default=24, help="demonstrations (24)")
     dm.add_argument("--seed", type=int, default=0)
     dm.add_argument("--budget", type=int, default=40, help="learning executions at most (40)")
+    dm.add_argument("--returned-executions", type=int, default=10, help="noisy re-executions of the result (10)")
     dm.add_argument("-q", "--quiet", action="store_true")
     dm.set_defaults(func=_demo)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m clothfold.tasks.towel.commands COMMAND ...``."""
-    parser = argparse.ArgumentParser(prog="clothfold towel", description=__doc__.splitlines()[0])
-    add_parsers(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return int(args.func(args))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -25,6 +25,7 @@ from clothfold.robot.description import SIDES, Joint, Link, RobotModel, Shape
 __all__ = [
     "BAXTER_ARM",
     "BAXTER_NEUTRAL",
+    "WAM_ACCELERATION",
     "WAM_DH",
     "WAM_GRASP_OFFSET",
     "WAM_LIMITS",

@@ -23,7 +23,7 @@ from clothfold.exceptions import InvalidArgumentError
 if TYPE_CHECKING:  # only a type hint here: the analysis module pulls scikit-learn in
     from clothfold.tasks.towel.analysis import RegressorScore
 
-__all__ = ["components_figure", "regressors_figure", "rewards_figure", "rollout_animation"]
+__all__ = ["components_figure", "regressors_figure", "rewards_figure", "rollout_animation", "values_figure"]
 
 _PHASE_COLOURS = {"explore": "#1f77b4", "expand": "#ff7f0e", "rl": "#2ca02c"}
 
@@ -163,3 +163,47 @@ def rollout_animation(
     anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi)
     plt.close(fig)
     return len(frames)
+
+
+_VALUE_COLOURS = {**_PHASE_COLOURS, "replay": "#9467bd"}
+
+
+def values_figure(summary: Mapping[str, Any]) -> Figure:
+    """A figure of a noisy run's ``summary``: every execution's reward in order (dots), and
+    under it each action's estimated value R̄ ± 1.96 σ/√n (bars, by phase), θ_top marked, with
+    the returned action's noisy re-executions and their fold rate."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.5))
+    recs = summary["rollouts"]
+    x = np.arange(1, len(recs) + 1)
+    top.scatter(x, [r["reward"] for r in recs], c=[_VALUE_COLOURS.get(r["phase"], "k") for r in recs], s=14)
+    folded = [k + 1 for k, r in enumerate(recs) if r["fold_quality"] >= 0.9]
+    top.scatter(
+        folded, [recs[k - 1]["reward"] for k in folded], facecolors="none", edgecolors="k", s=60, label="folded"
+    )
+    if summary.get("converged_at"):
+        top.axvline(summary["converged_at"], color="k", ls="--", lw=0.8, label=f"converged ({summary['converged_at']})")
+    top.set_xlabel("robot execution")
+    top.set_ylabel("reward")
+    top.set_title(f"{summary['method']}, seed {summary['seed']}: every execution ({len(recs)})")
+    top.legend(loc="lower right", fontsize=8)
+    values = summary["values"]
+    i = np.arange(len(values))
+    means = np.array([v["mean"] for v in values])
+    errs = 1.96 * np.array([v["sem"] for v in values])
+    for phase, colour in _VALUE_COLOURS.items():
+        sel = [k for k, v in enumerate(values) if v["phase"] == phase]
+        if sel:
+            bottom.errorbar(i[sel], means[sel], yerr=errs[sel], fmt="o", color=colour, capsize=3, label=phase)
+    best = summary["result_entry"]
+    if best < len(values):
+        bottom.scatter([best], [means[best]], marker="*", s=200, color="gold", edgecolors="k", zorder=5, label="θ_top")
+    rate = summary["returned"]["fold_rate"]
+    bottom.set_xlabel("action (in the order first executed)")
+    bottom.set_ylabel("estimated value R̄ ± 1.96 σ/√n")
+    bottom.set_title(
+        f"σ = {summary['sigma']:.3f}; returned action: {len(summary['returned']['executions'])} noisy "
+        f"re-executions, fold rate {100 * rate:.0f} %"
+    )
+    bottom.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    return fig

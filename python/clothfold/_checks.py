@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 
-__all__ = ["as_float_array", "integer", "matrix", "number", "positive"]
+__all__ = ["as_float_array", "bounded", "finite_array", "integer", "matrix", "number", "positive"]
 
 
 def as_float_array(name: str, value: Any) -> NDArray[np.float64]:
@@ -48,12 +48,16 @@ def integer(name: str, value: Any, minimum: int | None = None) -> int:
     return int(value)
 
 
-def number(name: str, value: Any) -> float:
-    """``value`` as a ``float`` that is not NaN (infinities pass)."""
+def _float(name: str, value: Any) -> float:
     try:
-        out = float(value)
+        return float(value)
     except (TypeError, ValueError) as exc:
         raise InvalidArgumentError(f"{name}: must be a number, got {value!r}", name) from exc
+
+
+def number(name: str, value: Any) -> float:
+    """``value`` as a ``float`` that is not NaN (infinities pass)."""
+    out = _float(name, value)
     if math.isnan(out):
         raise InvalidArgumentError(f"{name}: must not be NaN", name)
     return out
@@ -65,6 +69,26 @@ def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
     if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
         raise InvalidArgumentError(f"{name}: must be {'>=' if allow_zero else '>'} 0, got {value!r}", name)
     return v
+
+
+def bounded(name: str, value: Any, *, minimum: float | None = 0.0, positive: bool = False) -> float:
+    """``value`` as a finite ``float``, at least ``minimum`` (``None``: no bound), > 0 if ``positive``."""
+    out = _float(name, value)
+    if not math.isfinite(out) or (minimum is not None and out < minimum) or (positive and out <= 0):
+        bound = "> 0" if positive else f">= {minimum}" if minimum is not None else "finite"
+        raise InvalidArgumentError(f"{name}: must be finite and {bound}, got {value!r}", name)
+    return out
+
+
+def finite_array(name: str, value: Any, shape: tuple[int | None, ...], label: str) -> NDArray[np.float64]:
+    """A read-only finite float64 array of ``shape`` (``None``: any extent), ``label`` in errors."""
+    a = as_float_array(name, value)
+    if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape, strict=False)):
+        raise ShapeError(f"{name}: expected shape {label}, got {a.shape}", name)
+    if not np.all(np.isfinite(a)):
+        raise NonFiniteError(f"{name}: non-finite value", name)
+    a.setflags(write=False)
+    return a
 
 
 def matrix(name: str, value: Any, *, min_rows: int = 1, cols: int | None = None) -> NDArray[np.float64]:

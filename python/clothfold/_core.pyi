@@ -6,11 +6,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "AirSpec",
+    "ClothSpec",
+    "GraspSpec",
     "IcpResult",
+    "ObstacleSpec",
+    "SceneSpec",
+    "SimOptions",
+    "SimOutput",
+    "TableSpec",
     "__version__",
     "clean",
     "cloth_grid",
-    "cloth_springs",
     "fill_edges",
     "fill_pca",
     "fill_spline",
@@ -169,11 +176,136 @@ def resample(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 def to_fixed(times: NDArray[np.float64], values: NDArray[np.float64], n: int, method: str) -> NDArray[np.float64]: ...
 
-# --- cloth simulator (clothfold.sim builds the description dicts) ---------------------------
+# --- cloth simulator (clothfold.sim builds these frozen descriptions) -----------------------
 
-def simulate(spec: dict[str, Any]) -> dict[str, Any]: ...
-def simulate_many(specs: list[dict[str, Any]]) -> list[dict[str, Any]]: ...
+@final
+class ClothSpec:
+    """A triangulated sheet with its material; building it builds (and checks) its springs."""
+
+    def __new__(
+        cls,
+        vertices: NDArray[np.float64],
+        triangles: NDArray[np.int64],
+        areal_density: float,
+        stretch: float,
+        shear: float,
+        bending: float,
+        damping_time: float,
+        thickness: float,
+        grid: tuple[int, int] | None = None,
+    ) -> ClothSpec: ...
+    def springs(self) -> dict[str, NDArray[Any]]: ...
+
+@final
+class TableSpec:
+    """A table top: height, friction coefficients and an optional extent."""
+
+    def __new__(
+        cls,
+        top: float,
+        friction: float,
+        kinetic_friction: float,
+        extent: tuple[float, float, float, float] | None = None,
+    ) -> TableSpec: ...
+
+@final
+class AirSpec:
+    """Air: density, drag and lift coefficients, wind velocity ``(T, 3)``."""
+
+    def __new__(cls, density: float, drag: float, lift: float, velocity: NDArray[np.float64]) -> AirSpec: ...
+
+@final
+class ObstacleSpec:
+    """A rigid obstacle: its kind and parameters, ``(T, 7)`` poses and friction."""
+
+    def __new__(
+        cls,
+        kind: str,
+        poses: NDArray[np.float64],
+        friction: float,
+        size: list[float],
+        points: NDArray[np.float64] | None = None,
+        triangles: NDArray[np.int64] | None = None,
+    ) -> ObstacleSpec: ...
+
+@final
+class SceneSpec:
+    """Everything the cloth meets: gravity, an optional table and air, obstacles, self-collision."""
+
+    def __new__(
+        cls,
+        gravity: tuple[float, float, float],
+        self_collision: bool,
+        obstacles: list[ObstacleSpec],
+        table: TableSpec | None = None,
+        air: AirSpec | None = None,
+    ) -> SceneSpec: ...
+
+@final
+class GraspSpec:
+    """Particles held on a ``(T, P, 3)`` path from ``start`` until ``release``."""
+
+    def __new__(
+        cls, particles: NDArray[np.int64], path: NDArray[np.float64], start: float, release: float | None = None
+    ) -> GraspSpec: ...
+
+@final
+class SimOptions:
+    """How to run: duration, frame rate, substeps, the integrator and its settings, markers, records."""
+
+    def __new__(
+        cls,
+        duration: float,
+        frame_rate: float,
+        substeps: int,
+        integrator: str,
+        velocity_damping: float,
+        max_speed: float,
+        marker_triangles: NDArray[np.int64],
+        marker_weights: NDArray[np.float64],
+        record_positions: bool,
+        record_velocities: bool,
+        long_range_attachments: bool = True,
+        iterations: int | None = None,
+        cg_tolerance: float | None = None,
+        cg_max_iterations: int | None = None,
+        initial_positions: NDArray[np.float64] | None = None,
+        initial_velocities: NDArray[np.float64] | None = None,
+    ) -> SimOptions: ...
+
+@final
+class SimOutput:
+    """What one simulation produces: frames, markers, optional trajectories, final state, figures."""
+
+    @property
+    def times(self) -> NDArray[np.float64]: ...
+    @property
+    def markers(self) -> NDArray[np.float64]: ...
+    @property
+    def positions(self) -> NDArray[np.float64] | None: ...
+    @property
+    def velocities(self) -> NDArray[np.float64] | None: ...
+    @property
+    def final_positions(self) -> NDArray[np.float64]: ...
+    @property
+    def final_velocities(self) -> NDArray[np.float64]: ...
+    @property
+    def substeps(self) -> int: ...
+    @property
+    def max_strain(self) -> float: ...
+    @property
+    def contacts(self) -> int: ...
+    @property
+    def self_contacts(self) -> int: ...
+    @property
+    def cg_iterations(self) -> int: ...
+    @property
+    def wall_time(self) -> float: ...
+
+def simulate(cloth: ClothSpec, scene: SceneSpec, grasps: list[GraspSpec], options: SimOptions) -> SimOutput: ...
+def simulate_many(
+    runs: list[tuple[ClothSpec, SceneSpec, list[GraspSpec], SimOptions]],
+) -> list[SimOutput]: ...
 def cloth_grid(
     width: float, height: float, nx: int, ny: int, origin: list[float], plane: str
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]: ...
-def cloth_springs(cloth_spec: dict[str, Any]) -> dict[str, Any]: ...

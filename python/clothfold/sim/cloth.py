@@ -204,25 +204,29 @@ class Cloth:
             tris[k], weights[k] = f, w[f]
         return Markers(tris, weights)
 
-    def spec(self) -> dict[str, Any]:
-        """The description the native core takes."""
-        m = self.material
-        return {
-            "vertices": self.vertices,
-            "triangles": self.triangles,
-            "areal_density": self.areal_density,
-            "stretch": m.stretch,
-            "shear": m.shear,
-            "bending": m.bending,
-            "damping_time": m.damping_time,
-            "thickness": m.thickness,
-            "grid": self.grid_shape,
-        }
+    def spec(self) -> _core.ClothSpec:
+        """The description the native core takes (built once: it holds the springs)."""
+        native = self.__dict__.get("_native")
+        if native is None:
+            m = self.material
+            native = _core.ClothSpec(
+                self.vertices,
+                self.triangles,
+                self.areal_density,
+                m.stretch,
+                m.shear,
+                m.bending,
+                m.damping_time,
+                m.thickness,
+                self.grid_shape,
+            )
+            object.__setattr__(self, "_native", native)
+        return native
 
     def _springs(self) -> dict[str, NDArray[Any]]:
         cache = self.__dict__.get("_spring_cache")
         if cache is None:
-            cache = _core.cloth_springs(self.spec())
+            cache = self.spec().springs()
             object.__setattr__(self, "_spring_cache", cache)
         return cache
 

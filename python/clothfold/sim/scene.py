@@ -2,40 +2,19 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Generic, Literal, TypeVar
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from clothfold._checks import as_float_array
+from clothfold import _core
+from clothfold._checks import as_float_array, bounded, finite_array
 from clothfold.bodies import CollisionBody
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 
 __all__ = ["Air", "Grasp", "Obstacle", "Scene", "Table"]
-
-
-def _real(name: str, value: Any, *, minimum: float | None = 0.0, positive: bool = False) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgumentError(f"{name}: must be a number, got {value!r}", name) from exc
-    if not math.isfinite(out) or (minimum is not None and out < minimum) or (positive and out <= 0):
-        bound = "> 0" if positive else f">= {minimum}" if minimum is not None else "finite"
-        raise InvalidArgumentError(f"{name}: must be finite and {bound}, got {value!r}", name)
-    return out
-
-
-def _finite_array(name: str, value: ArrayLike, shape: tuple[int | None, ...], label: str) -> NDArray[np.float64]:
-    a = as_float_array(name, value)
-    if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape, strict=False)):
-        raise ShapeError(f"{name}: expected shape {label}, got {a.shape}", name)
-    if not np.all(np.isfinite(a)):
-        raise NonFiniteError(f"{name}: non-finite value", name)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
@@ -56,28 +35,24 @@ class Table:
     extent: tuple[float, float, float, float] | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "top", _real("top", self.top, minimum=None))
-        object.__setattr__(self, "friction", _real("friction", self.friction))
-        mu_k = self.friction if self.kinetic_friction is None else _real("kinetic_friction", self.kinetic_friction)
+        object.__setattr__(self, "top", bounded("top", self.top, minimum=None))
+        object.__setattr__(self, "friction", bounded("friction", self.friction))
+        mu_k = self.friction if self.kinetic_friction is None else bounded("kinetic_friction", self.kinetic_friction)
         if mu_k > self.friction:
             raise InvalidArgumentError(
                 f"kinetic_friction: must not exceed friction ({self.friction}), got {mu_k}", "kinetic_friction"
             )
         object.__setattr__(self, "kinetic_friction", mu_k)
         if self.extent is not None:
-            e = _finite_array("extent", self.extent, (4,), "(4,)")
+            e = finite_array("extent", self.extent, (4,), "(4,)")
             if not (e[1] > e[0] and e[3] > e[2]):
                 raise InvalidArgumentError("extent: must be (x_min, x_max, y_min, y_max) with min < max", "extent")
             object.__setattr__(self, "extent", tuple(float(x) for x in e))
 
-    def spec(self) -> dict[str, Any]:
+    def spec(self) -> _core.TableSpec:
         """The description the native core takes."""
-        return {
-            "top": self.top,
-            "friction": self.friction,
-            "kinetic_friction": self.kinetic_friction,
-            "extent": None if self.extent is None else np.asarray(self.extent, dtype=np.float64),
-        }
+        mu_k = self.friction if self.kinetic_friction is None else self.kinetic_friction
+        return _core.TableSpec(self.top, self.friction, mu_k, self.extent)
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,14 +77,14 @@ class Air:
 
     def __post_init__(self) -> None:
         for name in ("density", "drag", "lift"):
-            object.__setattr__(self, name, _real(name, getattr(self, name)))
+            object.__setattr__(self, name, bounded(name, getattr(self, name)))
         v = as_float_array("velocity", self.velocity)
         v = v.reshape(1, 3) if v.shape == (3,) else v
-        object.__setattr__(self, "velocity", _finite_array("velocity", v, (None, 3), "(3,) or (T, 3)"))
+        object.__setattr__(self, "velocity", finite_array("velocity", v, (None, 3), "(3,) or (T, 3)"))
 
-    def spec(self) -> dict[str, Any]:
+    def spec(self) -> _core.AirSpec:
         """The description the native core takes."""
-        return {"density": self.density, "drag": self.drag, "lift": self.lift, "velocity": self.velocity}
+        return _core.AirSpec(self.density, self.drag, self.lift, np.asarray(self.velocity))
 
 
 ObstacleKind = Literal["capsule", "box", "sphere", "convex_hull", "trimesh"]
@@ -144,7 +119,7 @@ class Obstacle:
         sizes = {"capsule": 2, "box": 3, "sphere": 1, "convex_hull": 0, "trimesh": 0}
         if self.kind not in sizes:
             raise InvalidArgumentError(f"kind: must be one of {sorted(sizes)}, got {self.kind!r}", "kind")
-        size = tuple(_real("size", s, positive=True) for s in self.size)
+        size = tuple(bounded("size", s, positive=True) for s in self.size)
         if len(size) != sizes[self.kind]:
             raise InvalidArgumentError(
                 f"size: a {self.kind} takes {sizes[self.kind]} values, got {self.size!r}", "size"
@@ -152,16 +127,16 @@ class Obstacle:
         object.__setattr__(self, "size", size)
         p = as_float_array("poses", self.poses)
         p = p[None] if p.ndim == 1 else p
-        object.__setattr__(self, "poses", _finite_array("poses", p, (None, 7), "(T, 7)"))
+        object.__setattr__(self, "poses", finite_array("poses", p, (None, 7), "(T, 7)"))
         if p.shape[0] == 0:
             raise ShapeError("poses: needs at least one row", "poses")
         if np.any(np.abs(np.linalg.norm(p[:, 3:], axis=1) - 1.0) > 1e-6):
             raise InvalidArgumentError("poses: quaternions (columns 3-6) must have unit norm", "poses")
-        object.__setattr__(self, "friction", _real("friction", self.friction))
+        object.__setattr__(self, "friction", bounded("friction", self.friction))
         if self.kind in ("convex_hull", "trimesh"):
             if self.points is None:
                 raise InvalidArgumentError(f"points: a {self.kind} needs points", "points")
-            object.__setattr__(self, "points", _finite_array("points", self.points, (None, 3), "(P, 3)"))
+            object.__setattr__(self, "points", finite_array("points", self.points, (None, 3), "(P, 3)"))
         if self.kind == "trimesh":
             if self.triangles is None:
                 raise InvalidArgumentError("triangles: a trimesh needs triangles", "triangles")
@@ -175,16 +150,9 @@ class Obstacle:
         """The obstacle of a robot collision body (:class:`clothfold.bodies.CollisionBody`)."""
         return cls(kind=body.kind, poses=body.poses, size=body.size, friction=body.friction, name=body.name)
 
-    def spec(self) -> dict[str, Any]:
+    def spec(self) -> _core.ObstacleSpec:
         """The description the native core takes."""
-        return {
-            "kind": self.kind,
-            "size": np.asarray(self.size, dtype=np.float64),
-            "poses": self.poses,
-            "friction": self.friction,
-            "points": self.points,
-            "triangles": self.triangles,
-        }
+        return _core.ObstacleSpec(self.kind, self.poses, self.friction, list(self.size), self.points, self.triangles)
 
 
 T = TypeVar("T")
@@ -221,7 +189,7 @@ class Scene:
     self_collision: bool = False
 
     def __post_init__(self) -> None:
-        g = _finite_array("gravity", self.gravity, (3,), "(3,)")
+        g = finite_array("gravity", self.gravity, (3,), "(3,)")
         object.__setattr__(self, "gravity", tuple(float(x) for x in g))
         obstacles = tuple(self.obstacles)
         if not all(isinstance(o, Obstacle) for o in obstacles):
@@ -243,15 +211,15 @@ class Scene:
             extra.append(Obstacle.from_body(b))
         return replace(self, obstacles=(*self.obstacles, *extra))
 
-    def spec(self) -> dict[str, Any]:
+    def spec(self) -> _core.SceneSpec:
         """The description the native core takes."""
-        return {
-            "gravity": np.asarray(self.gravity, dtype=np.float64),
-            "table": None if self.table is None else self.table.spec(),
-            "air": None if self.air is None else self.air.spec(),
-            "obstacles": [o.spec() for o in self.obstacles],
-            "self_collision": bool(self.self_collision),
-        }
+        return _core.SceneSpec(
+            self.gravity,
+            bool(self.self_collision),
+            [o.spec() for o in self.obstacles],
+            None if self.table is None else self.table.spec(),
+            None if self.air is None else self.air.spec(),
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -293,13 +261,13 @@ class Grasp:
         path.setflags(write=False)
         object.__setattr__(self, "particles", p)
         object.__setattr__(self, "path", path)
-        object.__setattr__(self, "start", _real("start", self.start))
+        object.__setattr__(self, "start", bounded("start", self.start))
         if self.release is not None:
-            r = _real("release", self.release)
+            r = bounded("release", self.release)
             if r < self.start:
                 raise InvalidArgumentError(f"release: must be >= start ({self.start}), got {r}", "release")
             object.__setattr__(self, "release", r)
 
-    def spec(self) -> dict[str, Any]:
+    def spec(self) -> _core.GraspSpec:
         """The description the native core takes."""
-        return {"particles": self.particles, "path": self.path, "start": self.start, "release": self.release}
+        return _core.GraspSpec(np.asarray(self.particles), self.path, self.start, self.release)

@@ -27,6 +27,7 @@ __all__ = ["DEFAULT_SUBSTEPS", "SimResult", "SimState", "SimStats", "simulate", 
 
 Integrator = Literal["xpbd", "symplectic_euler", "pd", "implicit"]
 Record = Literal["markers", "positions", "velocities"]
+_Run = tuple[_core.ClothSpec, _core.SceneSpec, list[_core.GraspSpec], _core.SimOptions]
 
 #: Substeps per output frame when none are given: XPBD at 120 Hz needs few (chosen by the
 #: benchmark's strain criterion, see the README, cloth simulator section); the explicit reference needs many;
@@ -110,7 +111,7 @@ def _spec(
     iterations: int = DEFAULT_ITERATIONS,
     cg_tolerance: float = DEFAULT_CG_TOLERANCE,
     cg_max_iterations: int = DEFAULT_CG_MAX_ITERATIONS,
-) -> dict[str, Any]:
+) -> _Run:
     if not isinstance(cloth, Cloth):
         raise InvalidArgumentError("cloth: must be a clothfold.sim.Cloth", "cloth")
     if not isinstance(scene, Scene):
@@ -118,8 +119,8 @@ def _spec(
     grasps = list(grasps)
     if not all(isinstance(g, Grasp) for g in grasps):
         raise InvalidArgumentError("grasps: must be clothfold.sim.Grasp instances", "grasps")
-    record = (record,) if isinstance(record, str) else tuple(record)
-    unknown = set(record) - {"markers", "positions", "velocities"}
+    channels: tuple[str, ...] = (record,) if isinstance(record, str) else tuple(record)
+    unknown = set(channels) - {"markers", "positions", "velocities"}
     if unknown:
         raise InvalidArgumentError(f"record: unknown channels {sorted(unknown)}", "record")
     method = settings_for(integrator)
@@ -141,45 +142,50 @@ def _spec(
             "implicit": ImplicitEuler(float(cg_tolerance), int(cg_max_iterations)),
         }
         method = from_keywords[method.name]
-    options: dict[str, Any] = {
-        "iterations": method.iterations if isinstance(method, ProjectiveDynamics) else None,
-        "cg_tolerance": method.cg_tolerance if isinstance(method, ImplicitEuler) else None,
-        "cg_max_iterations": method.cg_max_iterations if isinstance(method, ImplicitEuler) else None,
-        "duration": duration,
-        "frame_rate": frame_rate,
-        "substeps": int(steps),
-        "integrator": method.name,
-        "velocity_damping": velocity_damping,
-        "long_range_attachments": method.long_range_attachments if isinstance(method, Xpbd) else False,
-        "max_speed": max_speed,
-        "marker_triangles": cloth.markers.triangles,
-        "marker_weights": cloth.markers.weights,
-        "record_positions": "positions" in record,
-        "record_velocities": "velocities" in record,
-        "initial_positions": None if state is None else as_float_array("positions", state.positions),
-        "initial_velocities": None if state is None else as_float_array("velocities", state.velocities),
-    }
-    for name in ("duration", "frame_rate", "velocity_damping", "max_speed"):
+    numbers: dict[str, float] = {}
+    given = (("duration", duration), ("frame_rate", frame_rate), ("velocity_damping", velocity_damping))
+    for name, value in (*given, ("max_speed", max_speed)):
         try:
-            options[name] = float(options[name])
+            numbers[name] = float(value)
         except (TypeError, ValueError) as exc:
-            raise InvalidArgumentError(f"{name}: must be a number, got {options[name]!r}", name) from exc
-    return {
-        "cloth": cloth.spec(),
-        "scene": scene.spec(),
-        "grasps": [g.spec() for g in grasps],
-        "options": options,
-    }
+            raise InvalidArgumentError(f"{name}: must be a number, got {value!r}", name) from exc
+    options = _core.SimOptions(
+        numbers["duration"],
+        numbers["frame_rate"],
+        int(steps),
+        method.name,
+        numbers["velocity_damping"],
+        numbers["max_speed"],
+        cloth.markers.triangles,
+        cloth.markers.weights,
+        "positions" in channels,
+        "velocities" in channels,
+        long_range_attachments=method.long_range_attachments if isinstance(method, Xpbd) else False,
+        iterations=method.iterations if isinstance(method, ProjectiveDynamics) else None,
+        cg_tolerance=method.cg_tolerance if isinstance(method, ImplicitEuler) else None,
+        cg_max_iterations=method.cg_max_iterations if isinstance(method, ImplicitEuler) else None,
+        initial_positions=None if state is None else as_float_array("positions", state.positions),
+        initial_velocities=None if state is None else as_float_array("velocities", state.velocities),
+    )
+    return cloth.spec(), scene.spec(), [g.spec() for g in grasps], options
 
 
-def _result(raw: Mapping[str, Any]) -> SimResult:
+def _result(raw: _core.SimOutput) -> SimResult:
+    stats = SimStats(
+        substeps=raw.substeps,
+        max_strain=raw.max_strain,
+        contacts=raw.contacts,
+        self_contacts=raw.self_contacts,
+        wall_time=raw.wall_time,
+        cg_iterations=raw.cg_iterations,
+    )
     return SimResult(
-        times=raw["times"],
-        markers=raw["markers"],
-        positions=raw["positions"],
-        velocities=raw["velocities"],
-        final=SimState(raw["final_positions"], raw["final_velocities"]),
-        stats=SimStats(**raw["stats"]),
+        times=raw.times,
+        markers=raw.markers,
+        positions=raw.positions,
+        velocities=raw.velocities,
+        final=SimState(raw.final_positions, raw.final_velocities),
+        stats=stats,
     )
 
 
@@ -251,7 +257,7 @@ def simulate(
         cg_tolerance,
         cg_max_iterations,
     )
-    return _result(_core.simulate(spec))
+    return _result(_core.simulate(*spec))
 
 
 def simulate_many(runs: Iterable[Mapping[str, Any]]) -> list[SimResult]:
@@ -274,7 +280,7 @@ def simulate_many(runs: Iterable[Mapping[str, Any]]) -> list[SimResult]:
     return [_result(r) for r in _core.simulate_many(specs)]
 
 
-def _spec_from_kwargs(cloth: Cloth, args: dict[str, Any], k: int) -> dict[str, Any]:
+def _spec_from_kwargs(cloth: Cloth, args: dict[str, Any], k: int) -> _Run:
     defaults: dict[str, Any] = {
         "scene": None,
         "grasps": (),

@@ -32,5 +32,5 @@ def test_clean_command_writes_c3d_and_report(tmp_path: Path, capsys) -> None:
 def test_clean_command_reports_bad_files(tmp_path: Path, capsys) -> None:
     bad = tmp_path / "bad.c3d"
     bad.write_text("nope")
-    assert main(["clean", str(bad), "-o", str(tmp_path / "o.c3d")]) == 2
+    assert main(["clean", str(bad), "-o", str(tmp_path / "o.c3d")]) == 1
     assert "not a C3D file" in capsys.readouterr().err

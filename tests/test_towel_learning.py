@@ -86,6 +86,6 @@ def test_cli_reports_an_empty_demo_directory(tmp_path) -> None:
         capture_output=True,
         text=True,
     )
-    assert out.returncode == 2
+    assert out.returncode == 1
     assert "no usable demonstrations" in out.stderr
     assert "Traceback" not in out.stderr

@@ -25,7 +25,38 @@ from numpy.typing import NDArray
 
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 
-__all__ = ["as_float_array", "integer", "matrix", "number", "positive"]
+__all__ = [
+    "MAX_COUNT",
+    "MAX_ELEMENTS",
+    "MAX_ITERATIONS",
+    "MAX_RESTARTS",
+    "MAX_STEPS",
+    "as_float_array",
+    "finite_result",
+    "grid_size",
+    "indices",
+    "integer",
+    "matrix",
+    "number",
+    "positive",
+    "real_array",
+]
+
+#: The most values any one array argument may ask the package to allocate (2^27 float64s,
+#: 1 GiB); the native core refuses the same limit (``validate::MAX_ELEMENTS``).
+MAX_ELEMENTS = 1 << 27
+
+#: The largest count (of frames, points, basis functions, episodes...) an argument may give.
+MAX_COUNT = 1 << 24
+
+#: The most ICP starts (``validate::MAX_RESTARTS`` in the core).
+MAX_RESTARTS = 10_000
+
+#: The most ICP transform updates per start (``validate::MAX_ITERATIONS`` in the core).
+MAX_ITERATIONS = 1_000_000
+
+#: The most time steps one rollout or simulation may ask for.
+MAX_STEPS = 10_000_000
 
 
 def as_float_array(name: str, value: Any) -> NDArray[np.float64]:
@@ -33,19 +64,65 @@ def as_float_array(name: str, value: Any) -> NDArray[np.float64]:
 
     Raises :class:`InvalidArgumentError` naming ``name`` when it cannot be read as numbers.
     """
+    if np.iscomplexobj(value):
+        raise InvalidArgumentError(f"{name}: must be real, got a complex array", name)
     try:
         return np.ascontiguousarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InvalidArgumentError(f"{name}: cannot be read as a float64 array ({exc})", name) from exc
 
 
-def integer(name: str, value: Any, minimum: int | None = None) -> int:
-    """``value`` as an ``int`` (a Python or NumPy integer, not a bool), at least ``minimum``."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+def integer(name: str, value: Any, minimum: int | None = None, maximum: int | None = None) -> int:
+    """``value`` as an ``int`` (a Python or NumPy integer, not a bool or a float), in
+    ``[minimum, maximum]`` where given."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
         raise InvalidArgumentError(f"{name}: must be an int, got {value!r}", name)
     if minimum is not None and value < minimum:
         raise InvalidArgumentError(f"{name}: must be >= {minimum}, got {value}", name)
+    if maximum is not None and value > maximum:
+        raise InvalidArgumentError(f"{name}: must be <= {maximum}, got {value}", name)
     return int(value)
+
+
+def real_array(name: str, value: Any) -> NDArray[Any]:
+    """``value`` as a NumPy array, refusing complex numbers (which would lose their imaginary
+    part silently) and object arrays that are not numbers."""
+    if np.iscomplexobj(value):
+        raise InvalidArgumentError(f"{name}: must be real, got a complex array", name)
+    return as_float_array(name, value)
+
+
+def indices(name: str, value: Any, size: int) -> NDArray[np.int64]:
+    """``value`` as a 1-D int64 array of indices into ``size`` items: integers only (no floats,
+    which would truncate, and no boolean masks, which would become 0/1), each in
+    ``[0, size)``."""
+    a = np.asarray(value)
+    if a.ndim == 0:
+        a = a.reshape(1)
+    if a.ndim != 1 or (a.size and (a.dtype == np.bool_ or not np.issubdtype(a.dtype, np.integer))):
+        raise InvalidArgumentError(f"{name}: must be integer indices, got {a.dtype} of shape {a.shape}", name)
+    out = a.astype(np.int64)
+    bad = (out < 0) | (out >= size)
+    if np.any(bad):
+        raise InvalidArgumentError(f"{name}: index {int(out[bad][0])} is out of range for {size} items", name)
+    return out
+
+
+def grid_size(names: tuple[str, str], nx: Any, ny: Any) -> tuple[int, int]:
+    """Two grid extents (each an int >= 2) whose product of vertices fits in :data:`MAX_COUNT`."""
+    a = integer(names[0], nx, minimum=2, maximum=MAX_COUNT)
+    b = integer(names[1], ny, minimum=2, maximum=MAX_COUNT)
+    if a * b > MAX_COUNT:
+        raise InvalidArgumentError(f"{names[0]}: a {a} x {b} grid has more than {MAX_COUNT} vertices", names[0])
+    return a, b
+
+
+def finite_result(name: str, value: Any, argument: str) -> Any:
+    """``value`` unchanged when all its entries are finite; otherwise a
+    :class:`NonFiniteError` saying that ``name`` came out non-finite for this ``argument``."""
+    if not np.all(np.isfinite(np.asarray(value, dtype=np.float64))):
+        raise NonFiniteError(f"{argument}: gives a non-finite {name} (out of floating-point range)", argument)
+    return value
 
 
 def number(name: str, value: Any) -> float:
@@ -73,6 +150,8 @@ def matrix(name: str, value: Any, *, min_rows: int = 1, cols: int | None = None)
     if x.ndim != 2 or (cols is not None and x.shape[1] != cols):
         want = f"(N, {cols})" if cols is not None else "(N, D)"
         raise ShapeError(f"{name}: expected shape {want}, got {x.shape}", name)
+    if x.shape[1] < 1:
+        raise ShapeError(f"{name}: needs at least one column, got shape {x.shape}", name)
     if x.shape[0] < min_rows:
         raise InvalidArgumentError(f"{name}: needs at least {min_rows} rows, got {x.shape[0]}", name)
     if not np.all(np.isfinite(x)):

@@ -11,6 +11,7 @@ from __future__ import annotations
 __all__ = [
     "ClothfoldError",
     "DegenerateInputError",
+    "InternalError",
     "InvalidArgumentError",
     "NonFiniteError",
     "ShapeError",
@@ -48,3 +49,8 @@ class SimulationError(ClothfoldError):
     def __init__(self, message: str, frame: int | None = None) -> None:
         super().__init__(message)
         self.frame = frame
+
+
+class InternalError(ClothfoldError):
+    """A fault inside the native core (a Rust panic caught at the boundary): a bug, never a
+    crash; the message says where it happened."""

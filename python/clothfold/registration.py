@@ -24,9 +24,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold import _core
-from clothfold._checks import as_float_array, integer, number
+from clothfold._checks import MAX_ITERATIONS, MAX_RESTARTS, as_float_array, integer, number
 from clothfold._core import IcpResult
-from clothfold.exceptions import InvalidArgumentError
+from clothfold.exceptions import InvalidArgumentError, NonFiniteError
 
 __all__ = [
     "ERROR_SCALE_MM",
@@ -52,8 +52,8 @@ def _restarts(restarts: int | str) -> int:
         return -1
     if isinstance(restarts, bool) or not isinstance(restarts, int | np.integer):
         raise InvalidArgumentError(f"restarts: must be 'auto' or an int, got {restarts!r}", "restarts")
-    if restarts < 1:
-        raise InvalidArgumentError(f"restarts: must be 'auto' or >= 1, got {restarts}", "restarts")
+    if not 1 <= restarts <= MAX_RESTARTS:
+        raise InvalidArgumentError(f"restarts: must be 'auto' or in [1, {MAX_RESTARTS}], got {restarts}", "restarts")
     return int(restarts)
 
 
@@ -71,8 +71,30 @@ def kabsch(source: ArrayLike, target: ArrayLike, weights: ArrayLike | None = Non
     Returns:
         The ``(4, 4)`` homogeneous matrix ``[[R, t], [0, 1]]``.
     """
+    src, dst = as_float_array("source", source), as_float_array("target", target)
     w = None if weights is None else as_float_array("weights", weights)
-    return _core.kabsch(as_float_array("source", source), as_float_array("target", target), w)
+    fit = _core.kabsch(src, dst, w)
+    if np.all(np.isfinite(fit)):
+        return fit
+    return _kabsch_scaled(src, dst, w)
+
+
+def _kabsch_scaled(
+    src: NDArray[np.float64], dst: NDArray[np.float64], w: NDArray[np.float64] | None
+) -> NDArray[np.float64]:
+    """Kabsch on coordinates divided by their largest magnitude (and weights by theirs), for
+    inputs whose squares leave floating-point range; the translation is scaled back."""
+    scale = max(float(np.max(np.abs(src), initial=0.0)), float(np.max(np.abs(dst), initial=0.0)))
+    if w is not None:
+        top = float(np.max(np.abs(w), initial=0.0))
+        w = w / top if np.isfinite(top) and top > 0 else w
+    if scale > 0 and np.isfinite(scale):
+        fit = _core.kabsch(src / scale, dst / scale, w)
+        fit[:3, 3] *= scale
+        if np.all(np.isfinite(fit)):
+            return fit
+    argument = "weights" if w is not None and not np.all(np.isfinite(w)) else "source"
+    raise NonFiniteError(f"{argument}: values too large for a finite rigid fit", argument)
 
 
 def icp(
@@ -104,7 +126,7 @@ def icp(
     return _core.icp(
         as_float_array("source", source),
         as_float_array("target", target),
-        integer("max_iterations", max_iterations),
+        integer("max_iterations", max_iterations, maximum=MAX_ITERATIONS),
         number("tolerance", tolerance),
         number("trim", trim),
         _restarts(restarts),
@@ -151,7 +173,7 @@ def min_icp_error(
         as_float_array("training_finals", training_finals),
         as_float_array("final", final),
         method,
-        integer("max_iterations", max_iterations),
+        integer("max_iterations", max_iterations, maximum=MAX_ITERATIONS),
         number("tolerance", tolerance),
         number("trim", trim),
         _restarts(restarts),
@@ -193,7 +215,7 @@ def min_icp_errors(
         as_float_array("training_finals", training_finals),
         as_float_array("finals", finals),
         method,
-        integer("max_iterations", max_iterations),
+        integer("max_iterations", max_iterations, maximum=MAX_ITERATIONS),
         number("tolerance", tolerance),
         number("trim", trim),
         _restarts(restarts),
@@ -222,4 +244,5 @@ def ring_permutations(n: int, corners: ArrayLike) -> NDArray[np.int64]:
     c = np.asarray(corners)
     if c.ndim != 1 or not np.issubdtype(c.dtype, np.integer):
         raise InvalidArgumentError("corners: must be a 1-D sequence of ints", "corners")
-    return _core.ring_permutations(integer("n", n), [int(v) for v in c])
+    corners_ok = [integer("corners", v, minimum=0, maximum=2**62) for v in c]
+    return _core.ring_permutations(integer("n", n, maximum=2**62), corners_ok)

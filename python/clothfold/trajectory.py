@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold import _core
-from clothfold._checks import as_float_array
+from clothfold._checks import MAX_ELEMENTS, as_float_array, integer
 from clothfold.exceptions import InvalidArgumentError, ShapeError
 
 __all__ = ["FIXED_FRAMES", "Dataset", "resample", "resample_at", "to_fixed"]
@@ -77,9 +77,8 @@ def to_fixed(
     ``[t, v1, ..., vD]`` with ``t`` the time since the start; ``values`` is ``(T, D)`` or
     ``(T, K, 3)``. ``.ravel()`` gives the frame-major vector."""
     v, _ = _flat("values", values)
-    if isinstance(n, bool) or not isinstance(n, int | np.integer):
-        raise InvalidArgumentError(f"n: must be an int, got {n!r}", "n")
-    return _core.to_fixed(as_float_array("times", times), v, int(n), _method(method))
+    count = integer("n", n, minimum=2, maximum=MAX_ELEMENTS)
+    return _core.to_fixed(as_float_array("times", times), v, count, _method(method))
 
 
 @dataclass(frozen=True, eq=False)

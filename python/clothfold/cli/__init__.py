@@ -10,16 +10,19 @@ imports none of the package's numeric stack (each command imports what it runs).
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 from collections.abc import Sequence
 
 from clothfold.cli import mocap, pilco, shirt, towel
+from clothfold.cli._args import OneLineParser
 
 __all__ = ["build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
-    parser = argparse.ArgumentParser(prog="clothfold", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="clothfold", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     towel.add_parser(sub)
     mocap.add_parser(sub)
@@ -29,6 +32,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``clothfold`` script."""
+    """Entry point of the ``clothfold`` script.
+
+    Usage errors exit with code 2 and one line on stderr (from the parser, before any work);
+    run-time failures (a :class:`~clothfold.exceptions.ClothfoldError`, an unreadable or
+    unwritable file, malformed JSON) exit with code 1 and one line on stderr, no traceback.
+    """
+    from clothfold.exceptions import ClothfoldError
+
     args = build_parser().parse_args(argv)
-    return int(args.func(args))
+    try:
+        return int(args.func(args))
+    except (ClothfoldError, OSError, json.JSONDecodeError, UnicodeDecodeError, KeyError) as exc:
+        name = type(exc).__name__
+        print(f"clothfold {args.command}: {name}: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"clothfold {args.command}: interrupted", file=sys.stderr)
+        return 130

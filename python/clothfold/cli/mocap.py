@@ -6,20 +6,22 @@ import argparse
 import sys
 from pathlib import Path
 
+from clothfold.cli._args import count, input_path, out_file, real
+
 __all__ = ["add_parser"]
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Adds ``clean`` to the ``clothfold`` command."""
     cl = sub.add_parser("clean", help="clean a raw C3D capture: labels, ghosts, gaps")
-    cl.add_argument("input", type=Path, help="raw capture (.c3d)")
-    cl.add_argument("-o", "--output", type=Path, required=True, help="cleaned capture (.c3d)")
-    cl.add_argument("--report", type=Path, help="write the cleaning report as JSON here")
-    cl.add_argument("--n-markers", type=int, default=28, help="true markers K (default 28)")
-    cl.add_argument("--max-jump", type=float, default=0.01, help="ε in metres (default 0.01)")
+    cl.add_argument("input", type=input_path, help="raw capture (.c3d)")
+    cl.add_argument("-o", "--output", type=out_file, required=True, help="cleaned capture (.c3d)")
+    cl.add_argument("--report", type=out_file, help="write the cleaning report as JSON here")
+    cl.add_argument("--n-markers", type=count(1), default=28, help="true markers K (default 28)")
+    cl.add_argument("--max-jump", type=real(0.0, strict=True), default=0.01, help="ε in metres (default 0.01)")
     cl.add_argument("--layout", choices=("towel", "free"), default="towel")
     cl.add_argument("--methods", help="fill methods in order, e.g. spline,pca,edge")
-    cl.add_argument("--max-gap", type=int, default=120, help="longest gap (frames) PCA fills")
+    cl.add_argument("--max-gap", type=count(0), default=120, help="longest gap (frames) PCA fills")
     cl.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     cl.set_defaults(func=_clean)
 
@@ -56,7 +58,7 @@ def _clean(args: argparse.Namespace) -> int:
             Path(args.report).write_text(json.dumps(cleaned.report.to_dict(), indent=1))
     except ClothfoldError as exc:
         print(f"clothfold clean: {exc}", file=sys.stderr)
-        return 2
+        return 1
     r = cleaned.report
     filled = sum(v for k, v in r.samples_by_method.items() if k not in ("observed", "missing"))
     print(

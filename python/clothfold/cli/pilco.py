@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from clothfold.cli._args import count, out_dir, real
 from clothfold.exceptions import InvalidArgumentError
 
 __all__ = ["add_parser", "parse_seeds", "run", "sweep_table"]
@@ -29,14 +30,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """Adds the ``pilco`` subcommand to ``sub``."""
     p = sub.add_parser("pilco", help="learn a benchmark swing-up with PILCO")
     p.add_argument("system", choices=["cartpole", "pendulum"])
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=count(0, 2**32 - 1), default=0)
     p.add_argument("--seeds", type=str, default=None, help="a sweep: '0-9' or '0,3,5' (overrides --seed)")
-    p.add_argument("--out", type=Path, required=True, help="run directory")
-    p.add_argument("--episodes", type=int, default=15, help="most learnt episodes after the random one")
-    p.add_argument("--iterations", type=int, default=150, help="L-BFGS-B iterations per policy optimisation")
-    p.add_argument("--restarts", type=int, default=2, help="extra random policy initialisations (see PilcoConfig)")
-    p.add_argument("--basis", type=int, default=10, help="RBF policy basis functions")
-    p.add_argument("--horizon", type=float, default=4.0, help="episode length (s)")
+    p.add_argument("--out", type=out_dir, required=True, help="run directory")
+    p.add_argument("--episodes", type=count(0), default=15, help="most learnt episodes after the random one")
+    p.add_argument("--iterations", type=count(1), default=150, help="L-BFGS-B iterations per policy optimisation")
+    p.add_argument("--restarts", type=count(0), default=2, help="extra random policy initialisations (see PilcoConfig)")
+    p.add_argument("--basis", type=count(1), default=10, help="RBF policy basis functions")
+    p.add_argument("--horizon", type=real(0.0, 3600.0, strict=True), default=4.0, help="episode length (s)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=run)
 

@@ -15,10 +15,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from clothfold.cli._args import count, input_path, out_dir, out_file
 
 __all__ = ["METHODS", "PAPER_TABLE_II", "add_parser", "learn_one", "table_ii"]
 
@@ -39,29 +42,29 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     lp = shirt.add_parser("learn", help="learn the sleeve fold with one method and seed")
     lp.add_argument("--method", choices=METHODS, required=True)
-    lp.add_argument("--seed", type=int, default=0)
-    lp.add_argument("--out", type=Path, required=True, help="run directory")
+    lp.add_argument("--seed", type=count(0, 2**32 - 1), default=0)
+    lp.add_argument("--out", type=out_dir, required=True, help="run directory")
     _common(lp)
     lp.set_defaults(func=_learn)
     sp = shirt.add_parser("sweep", help="Table II: every method over several seeds")
     sp.add_argument("--methods", default=",".join(METHODS), help="comma-separated, default all three")
-    sp.add_argument("--seeds", type=int, default=10, help="seeds 0 .. N-1 (default 10)")
-    sp.add_argument("--first-seed", type=int, default=0)
-    sp.add_argument("--out", type=Path, required=True)
+    sp.add_argument("--seeds", type=count(1), default=10, help="seeds 0 .. N-1 (default 10)")
+    sp.add_argument("--first-seed", type=count(0, 2**32 - 1), default=0)
+    sp.add_argument("--out", type=out_dir, required=True)
     _common(sp)
     sp.set_defaults(func=_sweep)
     tp = shirt.add_parser("table", help="Table II and the E_m figure from the summaries under a directory")
-    tp.add_argument("runs", type=Path, help="directory holding <method>-<seed>/summary.json")
-    tp.add_argument("--figure", type=Path, help="write the E_m-per-episode figure here (PNG)")
+    tp.add_argument("runs", type=input_path, help="directory holding <method>-<seed>/summary.json")
+    tp.add_argument("--figure", type=out_file, help="write the E_m-per-episode figure here (PNG)")
     tp.add_argument("--complete-only", action="store_true", help="leave out runs still in progress")
     tp.set_defaults(func=_table)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--pilco-episodes", type=int, default=15, help="PILCO: most episodes, the random one included")
-    p.add_argument("--iterations", type=int, default=30, help="PILCO: L-BFGS-B iterations per policy optimisation")
-    p.add_argument("--basis", type=int, default=10, help="PILCO: RBF policy basis functions")
-    p.add_argument("--q-episodes", type=int, default=300, help="Q-learning: most episodes")
+    p.add_argument("--pilco-episodes", type=count(1), default=15, help="PILCO: most episodes, the random one included")
+    p.add_argument("--iterations", type=count(1), default=30, help="PILCO: L-BFGS-B iterations per policy optimisation")
+    p.add_argument("--basis", type=count(1), default=10, help="PILCO: RBF policy basis functions")
+    p.add_argument("--q-episodes", type=count(1), default=300, help="Q-learning: most episodes")
     p.add_argument("--quiet", action="store_true")
 
 
@@ -199,8 +202,8 @@ def _table(args: argparse.Namespace) -> int:
     if args.complete_only:
         summaries = [s for s in summaries if s.get("complete")]
     if not summaries:
-        print(f"clothfold shirt table: no summary.json under {args.runs}")
-        return 2
+        print(f"clothfold shirt table: no summary.json under {args.runs}", file=sys.stderr)
+        return 1
     if args.figure:
         e_m_figure(summaries, args.figure)
     print(table_markdown(table_ii(summaries)), end="")

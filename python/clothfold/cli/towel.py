@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+
+from clothfold.cli._args import count, input_path, out_dir, out_file, real
 
 #: The towel learning methods (``clothfold.tasks.towel.learning.METHODS``, named here so that the
 #: parser does not import the learning stack).
@@ -17,55 +18,55 @@ __all__ = ["TOWEL_METHODS", "add_parser"]
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Adds ``demo``, ``demos`` and ``towel`` to the ``clothfold`` command."""
     demo = sub.add_parser("demo", help="run the main job on its embedded defaults")
-    demo.add_argument("--out", type=Path, default=Path("runs/demo"))
-    demo.add_argument("--n", type=int, default=80, help="demonstrations (default 80)")
-    demo.add_argument("--seed", type=int, default=0)
-    demo.add_argument("--max-rollouts", type=int, default=20, help="reinforcement rollouts at most (default 20)")
+    demo.add_argument("--out", type=out_dir, default="runs/demo")
+    demo.add_argument("--n", type=count(1), default=80, help="demonstrations (default 80)")
+    demo.add_argument("--seed", type=count(0, 2**32 - 1), default=0)
+    demo.add_argument("--max-rollouts", type=count(1), default=20, help="reinforcement rollouts at most (default 20)")
     demo.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     demo.set_defaults(func=_demo)
     dm = sub.add_parser("demos", help="synthesise towel-fold demonstrations and capture them to C3D")
-    dm.add_argument("--n", type=int, default=80, help="successful demonstrations to keep (default 80)")
-    dm.add_argument("--seed", type=int, default=0)
-    dm.add_argument("--out", type=Path, required=True, help="directory for the C3D and npz files")
+    dm.add_argument("--n", type=count(1), default=80, help="successful demonstrations to keep (default 80)")
+    dm.add_argument("--seed", type=count(0, 2**32 - 1), default=0)
+    dm.add_argument("--out", type=out_dir, required=True, help="directory for the C3D and npz files")
     dm.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     dm.set_defaults(func=_demos)
     towel = sub.add_parser("towel", help="the towel momentum fold").add_subparsers(dest="towel", required=True)
     tl = towel.add_parser("learn", help="explore, expand and reinforce from recorded demonstrations")
-    tl.add_argument("--demos", type=Path, required=True, help="directory written by 'clothfold demos'")
-    tl.add_argument("--seed", type=int, default=0)
-    tl.add_argument("--out", type=Path, required=True, help="run directory (summary.json, rollouts)")
-    tl.add_argument("--max-rollouts", type=int, default=20, help="reinforcement rollouts at most (default 20)")
+    tl.add_argument("--demos", type=input_path, required=True, help="directory written by 'clothfold demos'")
+    tl.add_argument("--seed", type=count(0, 2**32 - 1), default=0)
+    tl.add_argument("--out", type=out_dir, required=True, help="run directory (summary.json, rollouts)")
+    tl.add_argument("--max-rollouts", type=count(1), default=20, help="reinforcement rollouts at most (default 20)")
     tl.add_argument("--method", choices=TOWEL_METHODS, default="full", help="the paper's method or a baseline")
     tl.add_argument("--observe", choices=("capture", "exact"), default="capture", help="how rollouts are observed")
     tl.add_argument(
-        "--evaluations", type=int, default=0, help="re-executions of the returned action with jitter (default 0)"
+        "--evaluations", type=count(0), default=0, help="re-executions of the returned action with jitter (default 0)"
     )
-    tl.add_argument("--jitter", type=float, default=0.001, help="their execution jitter, m (default 0.001)")
+    tl.add_argument("--jitter", type=real(0.0), default=0.001, help="their execution jitter, m (default 0.001)")
     tl.set_defaults(func=_towel_learn)
     sw = towel.add_parser("sweep", help="the full method and the baselines over seeds, in parallel processes")
-    sw.add_argument("--seeds", type=int, default=20, help="seeds 0 .. N-1 (default 20)")
-    sw.add_argument("--workers", type=int, default=2, help="runs at a time (default 2)")
-    sw.add_argument("--out", type=Path, required=True, help="sweep directory (sweep.json, sweep.md, runs)")
+    sw.add_argument("--seeds", type=count(1), default=20, help="seeds 0 .. N-1 (default 20)")
+    sw.add_argument("--workers", type=count(1, 256), default=2, help="runs at a time (default 2)")
+    sw.add_argument("--out", type=out_dir, required=True, help="sweep directory (sweep.json, sweep.md, runs)")
     sw.add_argument(
-        "--demos", type=Path, help="recorded demonstrations (default: 80 recorded with seed 0 in OUT/demos)"
+        "--demos", type=input_path, help="recorded demonstrations (default: 80 recorded with seed 0 in OUT/demos)"
     )
     sw.add_argument("--methods", help=f"comma-separated subset of {','.join(TOWEL_METHODS)} (default all)")
-    sw.add_argument("--max-rollouts", type=int, default=20, help="reinforcement rollouts at most (default 20)")
+    sw.add_argument("--max-rollouts", type=count(1), default=20, help="reinforcement rollouts at most (default 20)")
     sw.add_argument("--observe", choices=("capture", "exact"), default="capture", help="how rollouts are observed")
     sw.add_argument(
-        "--evaluations", type=int, default=3, help="re-executions of the returned action with jitter (default 3)"
+        "--evaluations", type=count(0), default=3, help="re-executions of the returned action with jitter (default 3)"
     )
-    sw.add_argument("--jitter", type=float, default=0.001, help="their execution jitter, m (default 0.001)")
+    sw.add_argument("--jitter", type=real(0.0), default=0.001, help="their execution jitter, m (default 0.001)")
     sw.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     sw.set_defaults(func=_towel_sweep)
     sr = towel.add_parser("sweep-readme", help="put a sweep's table into the README between its markers")
-    sr.add_argument("--sweep", type=Path, required=True, help="sweep.json written by 'clothfold towel sweep'")
-    sr.add_argument("--readme", type=Path, default=Path("README.md"))
+    sr.add_argument("--sweep", type=input_path, required=True, help="sweep.json written by 'clothfold towel sweep'")
+    sr.add_argument("--readme", type=out_file, default="README.md")
     sr.set_defaults(func=_towel_sweep_readme)
     tr = towel.add_parser("regressors", help="Fig. 5: NN, RBF, nu-SVR, eps-SVR for O -> theta")
-    tr.add_argument("--demos", type=Path, required=True)
-    tr.add_argument("--out", type=Path, required=True, help="PNG (a .json beside it)")
-    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--demos", type=input_path, required=True)
+    tr.add_argument("--out", type=out_file, required=True, help="PNG (a .json beside it)")
+    tr.add_argument("--seed", type=count(0, 2**32 - 1), default=0)
     tr.set_defaults(func=_towel_regressors)
 
 
@@ -113,7 +114,7 @@ def _towel_learn(args: argparse.Namespace) -> int:
         summary = learn(training, seed=args.seed, out=args.out, config=config)
     except ClothfoldError as exc:
         print(f"clothfold towel learn: {exc}", file=sys.stderr)
-        return 2
+        return 1
     evaluated = summary["evaluation"]
     print(
         f"{len(summary['rollouts'])} rollouts, best reward {summary['best_reward']:.4f}, "
@@ -157,7 +158,7 @@ def _towel_sweep(args: argparse.Namespace) -> int:
         )
     except ClothfoldError as exc:
         print(f"clothfold towel sweep: {exc}", file=sys.stderr)
-        return 2
+        return 1
     print(table_markdown(result["table"]), end="")
     print(f"-> {args.out}/sweep.json, {args.out}/sweep.md")
     return 0
@@ -171,7 +172,7 @@ def _towel_sweep_readme(args: argparse.Namespace) -> int:
         print(readme_table(args.sweep, args.readme), end="")
     except ClothfoldError as exc:
         print(f"clothfold towel sweep-readme: {exc}", file=sys.stderr)
-        return 2
+        return 1
     return 0
 
 

@@ -9,8 +9,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.cluster import KMeans
 
-from clothfold._checks import matrix
-from clothfold.exceptions import InvalidArgumentError
+from clothfold._checks import MAX_COUNT, integer, matrix, positive
+from clothfold.exceptions import DegenerateInputError, InvalidArgumentError, NonFiniteError
 
 __all__ = ["Clustering", "KMeansConfig", "explore"]
 
@@ -48,10 +48,19 @@ def explore(actions: ArrayLike, config: KMeansConfig = KMeansConfig(), *, rng: n
     Raises :class:`InvalidArgumentError` when there are fewer actions than clusters.
     """
     x = matrix("actions", actions)
-    if config.n_clusters < 1:
-        raise InvalidArgumentError(f"n_clusters: must be >= 1, got {config.n_clusters}", "n_clusters")
+    integer("n_clusters", config.n_clusters, minimum=1, maximum=MAX_COUNT)
+    integer("n_init", config.n_init, minimum=1, maximum=MAX_COUNT)
+    integer("max_iter", config.max_iter, minimum=1, maximum=MAX_COUNT)
+    positive("tol", config.tol, allow_zero=True)
     if x.shape[0] < config.n_clusters:
         raise InvalidArgumentError(f"actions: {x.shape[0]} actions cannot make {config.n_clusters} clusters", "actions")
+    distinct = len(np.unique(x, axis=0))
+    if distinct < config.n_clusters:
+        raise DegenerateInputError(
+            f"actions: {distinct} distinct actions cannot make {config.n_clusters} clusters", "actions"
+        )
+    if not np.isfinite(np.square(x).sum()):
+        raise NonFiniteError("actions: values too large for squared distances", "actions")
     km = KMeans(
         n_clusters=config.n_clusters,
         algorithm="lloyd",

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from sklearn.decomposition import PCA
 
 from clothfold._checks import matrix
-from clothfold.exceptions import InvalidArgumentError
+from clothfold.exceptions import DegenerateInputError, InvalidArgumentError, NonFiniteError
 
 __all__ = ["PCAModel", "components_for", "fit_pca"]
 
@@ -54,6 +54,10 @@ def fit_pca(x: ArrayLike, variance: float = 0.99) -> PCAModel:
     """The fewest principal components of ``x (N, D)`` keeping ``variance`` of its variance."""
     data = matrix("x", x, min_rows=2)
     frac = _variance_fraction(variance)
+    if np.all(data == data[0]):
+        raise DegenerateInputError("x: every row is the same, so there is no variance to keep", "x")
+    if not np.isfinite(np.square(data - data.mean(axis=0)).sum()):
+        raise NonFiniteError("x: values too large for a finite variance", "x")
     full = PCA(svd_solver="full").fit(data)
     ratio = full.explained_variance_ratio_
     k = int(min(np.searchsorted(np.cumsum(ratio), frac - 1e-12) + 1, len(ratio)))

@@ -27,6 +27,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from clothfold._checks import MAX_COUNT, MAX_STEPS, integer
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 from clothfold.learn._jax import jax, jnp, single_threaded_blas
 from clothfold.learn.gp import GPConfig, GPModel, fit_gp
@@ -118,15 +119,12 @@ class PilcoConfig:
             raise InvalidArgumentError(f"horizon: must be > 0, got {self.horizon!r}", "horizon")
         if self.policy not in ("rbf", "linear"):
             raise InvalidArgumentError(f"policy: must be 'rbf' or 'linear', got {self.policy!r}", "policy")
-        if int(self.policy_restarts) < 0 or int(self.restart_episodes) < 0:
-            raise InvalidArgumentError("policy_restarts: must be >= 0", "policy_restarts")
-        if self.restart_iterations is not None and int(self.restart_iterations) < 1:
-            raise InvalidArgumentError("restart_iterations: must be >= 1 or None", "restart_iterations")
+        for name in ("policy_restarts", "restart_episodes", "max_episodes"):
+            integer(name, getattr(self, name), minimum=0, maximum=MAX_COUNT)
+        if self.restart_iterations is not None:
+            integer("restart_iterations", self.restart_iterations, minimum=1, maximum=MAX_COUNT)
         for name in ("n_basis", "n_initial_rollouts", "policy_iterations", "model_pad_to"):
-            if int(getattr(self, name)) < 1:
-                raise InvalidArgumentError(f"{name}: must be >= 1, got {getattr(self, name)!r}", name)
-        if int(self.max_episodes) < 0:
-            raise InvalidArgumentError(f"max_episodes: must be >= 0, got {self.max_episodes!r}", "max_episodes")
+            integer(name, getattr(self, name), minimum=1, maximum=MAX_COUNT)
         if self.success_distance is not None and not self.success_distance > 0:
             raise InvalidArgumentError("success_distance: must be > 0", "success_distance")
         if not self.success_window >= 0:
@@ -139,7 +137,12 @@ class PilcoConfig:
 
 
 def _n_steps(config: PilcoConfig, system: System) -> int:
-    n = round(float(config.horizon) / float(system.dt))
+    steps = float(config.horizon) / float(system.dt)
+    if not steps <= MAX_STEPS:
+        raise InvalidArgumentError(
+            f"horizon: {config.horizon} s is more than {MAX_STEPS} steps of {system.dt} s", "horizon"
+        )
+    n = round(steps)
     if n < 1:
         raise InvalidArgumentError(f"horizon: {config.horizon} s is shorter than one step", "horizon")
     return n

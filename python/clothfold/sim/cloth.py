@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from clothfold import _core
-from clothfold._checks import as_float_array
+from clothfold._checks import as_float_array, grid_size
 from clothfold.exceptions import InvalidArgumentError, NonFiniteError, ShapeError
 from clothfold.sim.materials import HAND_TOWEL, Material
 
@@ -114,9 +114,7 @@ class Cloth:
         o = as_float_array("origin", origin).reshape(-1)
         if o.shape != (3,):
             raise ShapeError(f"origin: expected shape (3,), got {o.shape}", "origin")
-        for name, value in (("nx", nx), ("ny", ny)):
-            if isinstance(value, bool) or not isinstance(value, int | np.integer):
-                raise InvalidArgumentError(f"{name}: must be an int, got {value!r}", name)
+        nx, ny = grid_size(("nx", "ny"), nx, ny)
         v, t = _core.cloth_grid(float(width), float(height), int(nx), int(ny), [float(c) for c in o], plane)
         density = material.areal_density if mass is None else _density(mass, float(width) * float(height))
         cloth = cls(v, t, density, material, (int(nx), int(ny)))

@@ -46,6 +46,42 @@ pub fn format_shape(shape: &[usize]) -> String {
     }
 }
 
+/// The most values (elements of one output array) any call may ask the core to allocate:
+/// 2^27 float64s, 1 GiB. Larger requests are refused before allocation.
+pub const MAX_ELEMENTS: usize = 1 << 27;
+
+/// The most ICP starts one registration may ask for.
+pub const MAX_RESTARTS: usize = 10_000;
+
+/// The most transform updates one ICP start may make.
+pub const MAX_ITERATIONS: usize = 1_000_000;
+
+/// The most markers of a ring whose relabelings are listed (the listing is quadratic in it).
+pub const MAX_RING: usize = 10_000;
+
+/// Checks `value <= limit` for a count named `argument`.
+pub fn at_most(argument: &str, value: usize, limit: usize) -> Result<usize> {
+    if value > limit {
+        return Err(Error::invalid(
+            argument,
+            format!("must be <= {limit}, got {value}"),
+        ));
+    }
+    Ok(value)
+}
+
+/// Checks that `rows × cols` values fit in [`MAX_ELEMENTS`]; `argument` names the count that
+/// sets `rows`.
+pub fn elements(argument: &str, rows: usize, cols: usize) -> Result<usize> {
+    match rows.checked_mul(cols.max(1)) {
+        Some(n) if n <= MAX_ELEMENTS => Ok(n),
+        _ => Err(Error::invalid(
+            argument,
+            format!("asks for {rows} x {cols} values, more than the limit of {MAX_ELEMENTS}"),
+        )),
+    }
+}
+
 /// Converts a flat C-order `(n, 3)` slice into points, checking length and finiteness.
 pub fn points(argument: &str, flat: &[f64]) -> Result<Vec<Point3<f64>>> {
     if !flat.len().is_multiple_of(3) {
@@ -84,6 +120,15 @@ mod tests {
         let err = shape("a", &[28, 2], &[None, Some(3)], "(K, 3)").unwrap_err();
         assert_eq!(err.to_string(), "a: expected shape (K, 3), got (28, 2)");
         assert_eq!(format_shape(&[5]), "(5,)");
+    }
+
+    #[test]
+    fn limits_refuse_before_allocation() {
+        assert!(at_most("n", 5, 5).is_ok());
+        assert_eq!(at_most("n", 6, 5).unwrap_err().argument(), "n");
+        assert!(elements("n", 1 << 20, 85).is_ok());
+        assert!(elements("n", usize::MAX, 2).is_err());
+        assert!(elements("n", MAX_ELEMENTS + 1, 1).is_err());
     }
 
     #[test]

@@ -38,3 +38,51 @@ impl<T> IntoPy<T> for Result<T, Error> {
         self.map_err(to_py)
     }
 }
+
+/// Runs core `work` with the GIL released, mapping its error through [`to_py`] and any panic to
+/// `clothfold.exceptions.InternalError`, so no panic reaches Python. Every binding calls the core
+/// through here.
+pub fn run<T, F>(py: Python<'_>, work: F) -> PyResult<T>
+where
+    T: Send,
+    F: FnOnce() -> Result<T, Error> + Send,
+{
+    let outcome = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)));
+    match outcome {
+        Ok(result) => result.map_err(to_py),
+        Err(payload) => Err(panic_to_py(py, payload.as_ref())),
+    }
+}
+
+/// The text of a panic payload (a `&str` or a `String`, as `panic!` makes them).
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_owned()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_owned()
+    }
+}
+
+fn panic_to_py(py: Python<'_>, payload: &(dyn std::any::Any + Send)) -> PyErr {
+    let message = format!(
+        "internal error in the native core: {}",
+        panic_message(payload)
+    );
+    let built = py
+        .import("clothfold.exceptions")
+        .and_then(|m| m.getattr("InternalError"))
+        .and_then(|class| class.call1((message,)));
+    match built {
+        Ok(instance) => PyErr::from_value(instance),
+        Err(e) => e,
+    }
+}
+
+/// Panics inside [`run`] with `message`: lets the tests check that a core panic arrives in
+/// Python as `InternalError` (private; not part of the API).
+#[pyfunction]
+pub fn _panic_probe(py: Python<'_>, message: String) -> PyResult<()> {
+    run(py, move || -> Result<(), Error> { panic!("{message}") })
+}

@@ -18,5 +18,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     mocap::register(m)?;
     trajectory::register(m)?;
     sim::register(m)?;
+    m.add_function(wrap_pyfunction!(errors::_panic_probe, m)?)?;
     Ok(())
 }

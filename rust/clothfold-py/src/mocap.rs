@@ -12,7 +12,7 @@ use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedA
 use pyo3::prelude::*;
 
 use crate::arrays::{count, Borrowed};
-use crate::errors::{to_py, IntoPy};
+use crate::errors::{run, to_py, IntoPy};
 
 type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 type I64Array<'py> = Bound<'py, PyArrayDyn<i64>>;
@@ -81,7 +81,7 @@ fn track_markers<'py>(
         predict_velocity,
     };
     let data = raw.data();
-    let r = py.detach(|| core_track(data, t, p, k, &opts)).py_err()?;
+    let r = run(py, || core_track(data, t, p, k, &opts))?;
     let ghosts: Vec<i64> = r.ghosts.iter().map(|&g| i64::from(g)).collect();
     Ok((
         f64_array(py, r.points, &[t, k, 3])?,
@@ -97,7 +97,7 @@ fn towel_edges(frame: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, Vec<usize>)> {
     let pts = ArrayView::new(f.data(), f.shape())
         .cloud("frame", 0)
         .py_err()?;
-    let layout = frame.py().detach(|| core_towel_edges(&pts)).py_err()?;
+    let layout = run(frame.py(), || core_towel_edges(&pts))?;
     Ok((layout.order, layout.corners.to_vec()))
 }
 
@@ -129,9 +129,7 @@ fn fill_edges<'py>(
     let c = corners4(&corners)?;
     let n = count("min_edge_points", min_points)?;
     let x = count("max_extrapolation", max_extrapolation)?;
-    let r = py
-        .detach(|| core_fill_edges(&mut v, &mut m, t, k, &c, n, x))
-        .py_err()?;
+    let r = run(py, || core_fill_edges(&mut v, &mut m, t, k, &c, n, x))?;
     Ok((
         f64_array(py, v, &[t, k, 3])?,
         u8_array(py, m, &[t, k])?,
@@ -172,9 +170,7 @@ fn fill_spline<'py>(
     };
     let mut v = p.data().to_vec();
     let times = tm.data();
-    let n = py
-        .detach(|| core_fill_spline(times, &mut v, &mut m, k, &opts))
-        .py_err()?;
+    let n = run(py, || core_fill_spline(times, &mut v, &mut m, k, &opts))?;
     Ok((f64_array(py, v, &[t, k, 3])?, u8_array(py, m, &[t, k])?, n))
 }
 
@@ -200,9 +196,7 @@ fn fill_pca<'py>(
         min_complete: count("min_complete", min_complete)?,
     };
     let mut v = p.data().to_vec();
-    let n = py
-        .detach(|| core_fill_pca(&mut v, &mut m, t, k, &opts))
-        .py_err()?;
+    let n = run(py, || core_fill_pca(&mut v, &mut m, t, k, &opts))?;
     Ok((f64_array(py, v, &[t, k, 3])?, u8_array(py, m, &[t, k])?, n))
 }
 
@@ -300,7 +294,7 @@ fn clean<'py>(
     };
     let k = opts.n_markers;
     let (times, data) = (tm.data(), raw.data());
-    let r = py.detach(|| core_clean(times, data, p, &opts)).py_err()?;
+    let r = run(py, || core_clean(times, data, p, &opts))?;
     let ghosts: Vec<i64> = r.ghosts.iter().map(|&g| i64::from(g)).collect();
     Ok((
         f64_array(py, r.points, &[t, k, 3])?,
@@ -351,9 +345,7 @@ fn visible_cameras<'py>(
         .collect::<Result<_, _>>()
         .map_err(|_| to_py(Error::invalid("triangles", "vertex indices must be >= 0")))?;
     let (m, c, v) = (mk.data(), cam.data(), vx.data());
-    let counts = py
-        .detach(|| core_visible(m, t, k, c, v, nv, &tris, clearance))
-        .py_err()?;
+    let counts = run(py, || core_visible(m, t, k, c, v, nv, &tris, clearance))?;
     let n_cam = cam.shape()[0];
     PyArray1::from_vec(py, counts).reshape(vec![t, k, n_cam])
 }
@@ -393,7 +385,8 @@ fn fit_edge<'py>(
         .map(|(&j, q)| (j, q.coords))
         .collect();
     let n = count("min_points", min_points)?;
-    Ok(core_fit_edge(&present, n).map(|f| {
+    let fit = run(points.py(), || Ok(core_fit_edge(&present, n)))?;
+    Ok(fit.map(|f| {
         (
             f.centre.iter().copied().collect(),
             f.axes.iter().map(|a| a.iter().copied().collect()).collect(),

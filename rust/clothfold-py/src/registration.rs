@@ -4,13 +4,13 @@ use clothfold_core::registration::{
     icp as core_icp, kabsch as core_kabsch, min_error, rewards as core_rewards,
     ring_permutations as core_ring, ErrorMethod, IcpOptions, Restarts, Rigid,
 };
-use clothfold_core::validate::ArrayView;
+use clothfold_core::validate::{at_most, ArrayView, MAX_ITERATIONS, MAX_RESTARTS, MAX_RING};
 use clothfold_core::Error;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use crate::arrays::{count, Borrowed};
-use crate::errors::{to_py, IntoPy};
+use crate::errors::{run, to_py, IntoPy};
 
 /// The outcome of one ICP registration.
 #[pyclass(name = "IcpResult", module = "clothfold._core", frozen)]
@@ -56,10 +56,11 @@ fn homogeneous<'py>(py: Python<'py>, m: &[f64; 16]) -> PyResult<Bound<'py, PyArr
 fn options(max_iterations: i64, tolerance: f64, trim: f64, restarts: i64) -> PyResult<IcpOptions> {
     let restarts = match restarts {
         -1 => Restarts::Auto,
-        n => Restarts::Count(count("restarts", n)?),
+        n => Restarts::Count(at_most("restarts", count("restarts", n)?, MAX_RESTARTS).py_err()?),
     };
+    let max_iterations = count("max_iterations", max_iterations)?;
     Ok(IcpOptions {
-        max_iterations: count("max_iterations", max_iterations)?,
+        max_iterations: at_most("max_iterations", max_iterations, MAX_ITERATIONS).py_err()?,
         tolerance,
         trim,
         restarts,
@@ -94,7 +95,7 @@ fn kabsch<'py>(
         }
     }
     let wd = w.as_ref().map(|w| w.data());
-    let fit: Rigid = py.detach(|| core_kabsch(&src, &dst, wd)).py_err()?;
+    let fit: Rigid = run(py, || core_kabsch(&src, &dst, wd))?;
     homogeneous(py, &fit.to_row_major())
 }
 
@@ -113,7 +114,7 @@ fn icp(
     let src = cloud("source", &Borrowed::new("source", source)?)?;
     let dst = cloud("target", &Borrowed::new("target", target)?)?;
     let opts = options(max_iterations, tolerance, trim, restarts)?;
-    let r = py.detach(|| core_icp(&src, &dst, &opts)).py_err()?;
+    let r = run(py, || core_icp(&src, &dst, &opts))?;
     Ok(IcpResult {
         transform: r.transform.to_row_major(),
         mean_error: r.mean_error,
@@ -195,9 +196,7 @@ fn min_icp_error(
         permutations,
         k,
     )?;
-    let r = py
-        .detach(|| min_error(&frames, s, k, &current, &m))
-        .py_err()?;
+    let r = run(py, || min_error(&frames, s, k, &current, &m))?;
     Ok((r.error, r.index))
 }
 
@@ -243,9 +242,7 @@ fn min_errors<'py>(
         permutations,
         k,
     )?;
-    let r = py
-        .detach(|| core_rewards(&frames, s, k, &currents, &m))
-        .py_err()?;
+    let r = run(py, || core_rewards(&frames, s, k, &currents, &m))?;
     let errors: Vec<f64> = r.iter().map(|m| m.error).collect();
     let indices: Vec<i64> = r.iter().map(|m| m.index as i64).collect();
     Ok((
@@ -261,7 +258,7 @@ fn ring_permutations<'py>(
     n: i64,
     corners: Vec<i64>,
 ) -> PyResult<Bound<'py, PyArray2<i64>>> {
-    let n = count("n", n)?;
+    let n = at_most("n", count("n", n)?, MAX_RING).py_err()?;
     if n < 3 {
         return Err(to_py(Error::invalid("n", format!("must be >= 3, got {n}"))));
     }
@@ -276,12 +273,13 @@ fn ring_permutations<'py>(
         }
         cs.push(c);
     }
-    let rows: Vec<Vec<i64>> = core_ring(n, &cs)
-        .into_iter()
-        .map(|p| p.into_iter().map(|v| v as i64).collect())
-        .collect();
-    PyArray2::from_vec2(py, &rows)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    let rows: Vec<Vec<i64>> = run(py, || {
+        Ok(core_ring(n, &cs)
+            .into_iter()
+            .map(|p| p.into_iter().map(|v| v as i64).collect())
+            .collect())
+    })?;
+    PyArray2::from_vec2(py, &rows).map_err(|e| to_py(Error::invalid("corners", e.to_string())))
 }
 
 /// Adds this module's functions and classes to `clothfold._core`.

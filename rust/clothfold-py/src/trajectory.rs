@@ -10,7 +10,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
 use crate::arrays::{count, Borrowed};
-use crate::errors::IntoPy;
+use crate::errors::{run, IntoPy};
 
 /// Times (T,) and values (T, D): returns D.
 fn series(times: &Borrowed<'_>, values: &Borrowed<'_>) -> PyResult<usize> {
@@ -44,9 +44,10 @@ fn resample_at<'py>(
     let d = series(&tm, &v)?;
     let nt = Borrowed::new("new_times", new_times)?;
     clothfold_core::validate::shape("new_times", nt.shape(), &[None], "(M,)").py_err()?;
+    clothfold_core::validate::elements("new_times", nt.shape()[0], d).py_err()?;
     let m = Interpolation::parse(method).py_err()?;
     let (a, b, c) = (tm.data(), v.data(), nt.data());
-    let out = py.detach(|| core_resample_at(a, b, d, c, m)).py_err()?;
+    let out = run(py, || core_resample_at(a, b, d, c, m))?;
     PyArray1::from_vec(py, out).reshape([nt.shape()[0], d])
 }
 
@@ -69,7 +70,7 @@ fn resample<'py>(
     let d = series(&tm, &v)?;
     let m = Interpolation::parse(method).py_err()?;
     let (a, b) = (tm.data(), v.data());
-    let (nt, out) = py.detach(|| core_resample(a, b, d, rate, m)).py_err()?;
+    let (nt, out) = run(py, || core_resample(a, b, d, rate, m))?;
     let n = nt.len();
     Ok((
         PyArray1::from_vec(py, nt),
@@ -94,7 +95,7 @@ fn to_fixed<'py>(
     let n = count("n", n)?;
     let m = Interpolation::parse(method).py_err()?;
     let (a, b) = (tm.data(), v.data());
-    let out = py.detach(|| core_to_fixed(a, b, d, n, m)).py_err()?;
+    let out = run(py, || core_to_fixed(a, b, d, n, m))?;
     PyArray1::from_vec(py, out).reshape([n, d + 1])
 }
 

@@ -164,7 +164,15 @@ pub fn resample(
     }
     check_times(times)?;
     let (t0, t1) = (times[0], times[times.len() - 1]);
-    let count = ((t1 - t0) * rate * (1.0 + 1e-12)).floor() as usize + 1;
+    let span = ((t1 - t0) * rate * (1.0 + 1e-12)).floor();
+    if !(span.is_finite() && span < crate::validate::MAX_ELEMENTS as f64) {
+        return Err(Error::invalid(
+            "rate",
+            format!("{rate} Hz over {} s asks for too many frames", t1 - t0),
+        ));
+    }
+    let count = span as usize + 1;
+    crate::validate::elements("rate", count, dims)?;
     let new_times: Vec<f64> = (0..count).map(|i| t0 + i as f64 / rate).collect();
     let v = resample_at(times, values, dims, &new_times, method)?;
     Ok((new_times, v))
@@ -186,6 +194,7 @@ pub fn to_fixed(
     if n < 2 {
         return Err(Error::invalid("n", format!("must be >= 2, got {n}")));
     }
+    crate::validate::elements("n", n, dims + 1)?;
     check_times(times)?;
     let (t0, t1) = (times[0], times[times.len() - 1]);
     let rel: Vec<f64> = (0..n)

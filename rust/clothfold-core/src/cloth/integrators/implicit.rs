@@ -176,6 +176,19 @@ pub fn step(
         filters.push((i, Matrix3::zeros()));
     }
     *iterations += cg::solve(system, filters, rhs, dv, settings, work);
+    // A right-hand side whose squared norm leaves f64 (forces near or beyond its range) stops
+    // the solve before its first iteration, at dv = 0; carry a non-finite value into the state
+    // instead, so the recorder stops with `Error::Simulation` as for the other integrators,
+    // never a silent zero velocity.
+    let squared: f64 = rhs.iter().map(|r| r.norm_squared()).sum();
+    if !(squared.is_finite()
+        && system
+            .blocks
+            .iter()
+            .all(|b| b.matrix().iter().all(|c| c.is_finite())))
+    {
+        dv.iter_mut().for_each(|d| *d = Vector3::repeat(f64::NAN));
+    }
     let keep = 1.0 - sub.velocity_damping * h;
     for (i, ((x, v), dv)) in state
         .x

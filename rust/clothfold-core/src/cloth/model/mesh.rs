@@ -196,6 +196,8 @@ pub fn grid(
             return Err(Error::invalid(name, format!("must be >= 2, got {v}")));
         }
     }
+    // Six triangle indices per grid cell: the largest array, checked before allocation.
+    crate::validate::elements("nx", nx.saturating_mul(ny), 6)?;
     finite("origin", &origin)?;
     let (a, b) = plane.axes();
     let o = Vector3::from(origin);

@@ -8,6 +8,7 @@ from numpy.typing import NDArray
 __all__ = [
     "IcpResult",
     "__version__",
+    "_panic_probe",
     "clean",
     "cloth_grid",
     "cloth_springs",
@@ -31,6 +32,9 @@ __all__ = [
 ]
 
 __version__: str
+
+def _panic_probe(message: str) -> None:
+    """Panics inside the binding guard: raises ``InternalError`` (for the tests)."""
 
 @final
 class IcpResult:

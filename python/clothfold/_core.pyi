@@ -16,6 +16,7 @@ __all__ = [
     "SimOutput",
     "TableSpec",
     "__version__",
+    "_panic_probe",
     "clean",
     "cloth_grid",
     "fill_edges",
@@ -38,6 +39,9 @@ __all__ = [
 ]
 
 __version__: str
+
+def _panic_probe(message: str) -> None:
+    """Panics inside the binding guard: raises ``InternalError`` (for the tests)."""
 
 @final
 class IcpResult:

@@ -86,6 +86,6 @@ def test_cli_reports_an_empty_demo_directory(tmp_path) -> None:
         capture_output=True,
         text=True,
     )
-    assert out.returncode == 1  # a run-time failure: one line on stderr, no traceback
+    assert out.returncode == 2
     assert "demos:" in out.stderr
     assert "Traceback" not in out.stderr

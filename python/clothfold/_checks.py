@@ -183,16 +183,3 @@ def finite_array(name: str, value: Any, shape: tuple[int | None, ...], label: st
         raise NonFiniteError(f"{name}: non-finite value", name)
     a.setflags(write=False)
     return a
-
-
-def matrix(name: str, value: Any, *, min_rows: int = 1, cols: int | None = None) -> NDArray[np.float64]:
-    """A finite 2-D float array with at least ``min_rows`` rows (and ``cols`` columns if given)."""
-    x = as_float_array(name, value)
-    if x.ndim != 2 or (cols is not None and x.shape[1] != cols):
-        want = f"(N, {cols})" if cols is not None else "(N, D)"
-        raise ShapeError(f"{name}: expected shape {want}, got {x.shape}", name)
-    if x.shape[0] < min_rows:
-        raise InvalidArgumentError(f"{name}: needs at least {min_rows} rows, got {x.shape[0]}", name)
-    if not np.all(np.isfinite(x)):
-        raise NonFiniteError(f"{name}: non-finite value", name)
-    return x

@@ -49,7 +49,7 @@ def _setup(args: argparse.Namespace):
 
 def _fail(name: str, exc: Exception) -> int:
     print(f"clothfold towel {name}: {exc}", file=sys.stderr)
-    return 1
+    return 2
 
 
 def _replay(args: argparse.Namespace) -> int:

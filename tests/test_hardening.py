@@ -19,7 +19,7 @@ from clothfold.registration import icp, kabsch, ring_permutations
 from clothfold.trajectory import resample, to_fixed
 
 BINDINGS = Path(__file__).resolve().parents[1] / "rust" / "clothfold-py" / "src"
-GUARDED = ["registration.rs", "mocap.rs", "trajectory.rs"]
+GUARDED = ["registration.rs", "mocap.rs", "trajectory.rs", "sim.rs"]
 
 
 def test_a_core_panic_arrives_as_internal_error() -> None:

@@ -9,7 +9,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 
 use crate::arrays::count;
-use crate::errors::IntoPy;
+use crate::errors::{run, IntoPy};
 
 mod output;
 mod scene;
@@ -47,9 +47,9 @@ fn simulate(
 ) -> PyResult<SimOutput> {
     let j = job(&(cloth, scene, grasps, options));
     let (n, k) = (j.cloth.mesh.len(), j.options.markers.len());
-    let r = py
-        .detach(|| core_simulate(&j.cloth, &j.scene, &j.grasps, &j.options))
-        .py_err()?;
+    let r = run(py, || {
+        core_simulate(&j.cloth, &j.scene, &j.grasps, &j.options)
+    })?;
     SimOutput::new(py, r, n, k)
 }
 
@@ -57,7 +57,7 @@ fn simulate(
 #[pyfunction]
 fn simulate_many(py: Python<'_>, runs: Vec<Run<'_>>) -> PyResult<Vec<SimOutput>> {
     let jobs: Vec<Job> = runs.iter().map(job).collect();
-    let results = py.detach(|| core_many(&jobs));
+    let results = run(py, || Ok(core_many(&jobs)))?;
     let mut out = Vec::with_capacity(jobs.len());
     for (j, r) in jobs.iter().zip(results) {
         out.push(SimOutput::new(
@@ -83,8 +83,8 @@ fn cloth_grid<'py>(
     plane: &str,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let (nx, ny) = (count("nx", nx)?, count("ny", ny)?);
-    let (v, t) =
-        core_grid(width, height, nx, ny, origin, Plane::parse(plane).py_err()?).py_err()?;
+    let plane = Plane::parse(plane).py_err()?;
+    let (v, t) = run(py, || core_grid(width, height, nx, ny, origin, plane))?;
     let f = t.len() / 3;
     let t: Vec<i64> = t.into_iter().map(|i| i as i64).collect();
     Ok((

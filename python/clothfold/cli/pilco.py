@@ -5,16 +5,16 @@ none), the cost and predicted cost of every episode, the time of each GP fit and
 optimisation, and ``success``; it is rewritten after every episode (``complete`` is false until the
 run ends); ``RUN/cost.png`` plots the cost per episode.
 
-With ``--seeds 0-9`` (or ``0,3,5``) the seeds run one after the other in this process (so JAX's
-compilations are shared between them), each into ``RUN/seed-S/``, and ``RUN/table.md`` and
-``RUN/sweep.json`` gather one row per seed, rewritten after every seed.
+With ``--seeds 0-9`` (or ``0,3,5``) the seeds run on the sweep runner (a local process pool, or
+Ray: ``--workers --ray --ray-address --retries --resume``, see ``docs/sweeps.md``), each into
+``RUN/seed-S/``; ``RUN/table.md`` and ``RUN/sweep.json`` gather one row per complete seed on
+disk, rebuilt after every seed and at the end (after a resume too); the exit status is 1 when a
+seed's run failed. Both write the summary with :func:`clothfold.sweeps.studies.pilco_run`.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import time
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,8 @@ __all__ = ["add_parser", "parse_seeds", "run", "sweep_table"]
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Adds the ``pilco`` subcommand to ``sub``."""
+    from clothfold.sweeps import add_sweep_arguments
+
     p = sub.add_parser("pilco", help="learn a benchmark swing-up with PILCO")
     p.add_argument("system", choices=["cartpole", "pendulum"])
     p.add_argument("--seed", type=int, default=0)
@@ -38,6 +40,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--basis", type=int, default=10, help="RBF policy basis functions")
     p.add_argument("--horizon", type=float, default=4.0, help="episode length (s)")
     p.add_argument("--quiet", action="store_true")
+    add_sweep_arguments(p, workers=2)  # --workers --ray --ray-address --retries --resume: with --seeds
     p.set_defaults(func=run)
 
 
@@ -55,80 +58,15 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def _one(args: argparse.Namespace, seed: int, out: Path) -> dict[str, Any]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from clothfold.envs import cartpole, pendulum
-    from clothfold.learn.pilco import PilcoConfig, run_pilco
-
-    system = cartpole() if args.system == "cartpole" else pendulum()
-    config = PilcoConfig(
-        horizon=args.horizon,
-        n_basis=args.basis,
-        max_episodes=args.episodes,
-        policy_iterations=args.iterations,
-        policy_restarts=args.restarts,
-    )
-    out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    episodes: list = []
-
-    def summarise(complete: bool) -> dict[str, Any]:
-        first = next((k + 1 for k, e in enumerate(episodes) if e.success), None)
-        learnt = [e for e in episodes if not e.random]
-        return {
-            "system": args.system,
-            "seed": seed,
-            "complete": complete,
-            "episodes": first,
-            "success": first is not None,
-            "interaction_seconds": None if first is None else first * config.horizon,
-            "cost": [e.cost for e in episodes],
-            "predicted_cost": [None if e.random else e.predicted_cost for e in episodes],
-            "episode_success": [e.success for e in episodes],
-            "gp_seconds": [e.gp_seconds for e in learnt],
-            "optimisation_seconds": [e.optimisation_seconds for e in learnt],
-            "optimisation_cpu_seconds": [e.optimisation_cpu_seconds for e in learnt],
-            "restarts": [e.restarts for e in learnt],
-            "evaluations": [e.evaluations for e in learnt],
-            "wall_seconds": time.perf_counter() - start,
-            "config": {
-                "horizon": config.horizon,
-                "dt": system.dt,
-                "n_basis": config.n_basis,
-                "policy_iterations": config.policy_iterations,
-                "policy_restarts": config.policy_restarts,
-                "max_episodes": config.max_episodes,
-                "control_limit": float(np.asarray(system.control_limit)[0]),
-                "cost_width": system.cost_width,
-                "success": f"tip within {system.cost_width} m of upright for the last {config.success_window} s",
-            },
-        }
-
-    def on_episode(record: object) -> None:
-        # Written after every episode, so a run that is cut short still leaves its record.
-        episodes.append(record)
-        (out / "summary.json").write_text(json.dumps(summarise(False), indent=2) + "\n")
-
-    log = None if args.quiet else print
-    result = run_pilco(system, config, seed=seed, log=log, on_episode=on_episode)
-    summary = summarise(True)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    fig, ax = plt.subplots(figsize=(5, 3.2))
-    ax.plot(range(len(result.costs)), result.costs, "o-", label="observed")
-    pred = [np.nan if e.random else e.predicted_cost for e in result.episodes]
-    ax.plot(range(len(pred)), pred, "x--", label="predicted")
-    ax.set_xlabel("episode (0 = random)")
-    ax.set_ylabel(f"cost over {config.horizon:g} s")
-    ax.set_title(f"PILCO {args.system}, seed {seed}")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "cost.png", dpi=120)
-    plt.close(fig)
-    return summary
+def _settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The run settings of ``pilco_run`` the options give."""
+    return {
+        "episodes": args.episodes,
+        "iterations": args.iterations,
+        "restarts": args.restarts,
+        "basis": args.basis,
+        "horizon": args.horizon,
+    }
 
 
 def _mean_max(values: list[float]) -> str:
@@ -170,20 +108,64 @@ def sweep_table(summaries: list[dict[str, Any]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Runs the subcommand; returns the exit status."""
+    import sys
+
+    from clothfold.sweeps import SUMMARY, write_json
+    from clothfold.sweeps.studies import pilco_run
+
+    if args.seeds is not None:
+        return _sweep(args)
+    if args.workers is not None or args.ray or args.ray_address or args.retries or args.resume:
+        print("clothfold pilco: --workers, --ray, --ray-address, --retries and --resume need --seeds", file=sys.stderr)
+        return 2
     out: Path = args.out
-    if args.seeds is None:
-        summary = _one(args, args.seed, out)
-        n = summary["episodes"]
-        print(f"{args.system} seed {args.seed} episodes {n if n is not None else 'none'} success {n is not None}")
-        return 0
-    seeds = parse_seeds(args.seeds)
-    summaries = []
-    for seed in seeds:
-        summaries.append(_one(args, seed, out / f"seed-{seed}"))
-        (out / "sweep.json").write_text(json.dumps(summaries, indent=2) + "\n")
-        (out / "table.md").write_text(sweep_table(summaries))
-        n = summaries[-1]["episodes"]
-        print(f"{args.system} seed {seed} episodes {n if n is not None else 'none'} success {n is not None}")
-    ok = sum(s["success"] for s in summaries)
-    print(f"{args.system} seeds {len(seeds)} succeeded {ok}")
+    summary = pilco_run(out, args.system, args.seed, **_settings(args), log=not args.quiet)
+    write_json(out / SUMMARY, summary, indent=2)
+    n = summary["episodes"]
+    print(f"{args.system} seed {args.seed} episodes {n if n is not None else 'none'} success {n is not None}")
     return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    import sys
+
+    from tqdm import tqdm
+
+    from clothfold.exceptions import ClothfoldError
+    from clothfold.sweeps import backend_from_args, complete_summaries, run_sweep, write_json
+    from clothfold.sweeps.studies import pilco_specs
+
+    out: Path = args.out
+
+    def tables() -> list[dict[str, Any]]:
+        # from every complete summary on disk: the seeds done now and those a resume kept
+        summaries = complete_summaries(specs)
+        write_json(out / "sweep.json", summaries, indent=2)
+        (out / "table.md").write_text(sweep_table(summaries))
+        return summaries
+
+    def finished(_spec: Any, s: dict[str, Any]) -> None:
+        if not args.quiet:
+            n = s["episodes"]
+            tqdm.write(
+                f"{s['system']} seed {s['seed']} episodes {n if n is not None else 'none'} success {s['success']}"
+            )
+        tables()
+
+    try:
+        specs = pilco_specs(out, args.system, parse_seeds(args.seeds), **_settings(args))
+        result = run_sweep(
+            specs,
+            backend=backend_from_args(args),
+            resume=args.resume,
+            desc=f"pilco {args.system}",
+            progress=False if args.quiet else None,
+            on_result=finished,
+        )
+    except ClothfoldError as exc:
+        print(f"clothfold pilco: {exc}", file=sys.stderr)
+        return 2
+    summaries = tables()
+    failed = f", {len(result.failures)} failed" if result.failures else ""
+    print(f"{args.system} seeds {len(specs)} succeeded {sum(s['success'] for s in summaries)}{failed}")
+    return result.exit_status

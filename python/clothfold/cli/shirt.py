@@ -4,25 +4,26 @@ and without the marker term) and by Q-learning.
 ``learn`` writes ``RUN/summary.json`` (rewritten after every episode; ``complete`` is false
 until the run ends): ``method``, ``seed``, ``episodes`` (the 1-based episode at which ``E_m <
 0.15`` had held for five consecutive episodes, or null), ``success``, ``E_m`` and ``cost`` per
-episode, ``final_E_m``, ``seconds`` per episode, the settings. ``sweep`` runs several methods and
-seeds in one process (JAX compiles PILCO's cost once per method) into ``OUT/<method>-<seed>/``
-and writes ``OUT/table.json``, ``OUT/table.md`` (Table II beside the paper's) and the Fig. 4-style
-plot ``OUT/e_m.png``; ``table`` rebuilds the table and the figure from the summaries of a
-(possibly unfinished) sweep.
+episode, ``final_E_m``, ``seconds`` per episode, the settings; both write it with
+:func:`clothfold.sweeps.studies.shirt_run`. ``sweep`` runs several methods and seeds on the sweep
+runner (a local process pool, or Ray: ``--workers --ray --ray-address --retries --resume``, see
+``docs/sweeps.md``) into ``OUT/<method>-<seed>/`` and writes ``OUT/table.json``, ``OUT/table.md``
+(Table II beside the paper's) and the Fig. 4-style plot ``OUT/e_m.png`` from the complete
+summaries on disk; its exit status is 1 when a run failed. ``table`` rebuilds the table and the
+figure from the summaries of a (possibly unfinished) sweep.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from clothfold.cli.view import add_rerun_argument, record_if_asked
 
-__all__ = ["METHODS", "PAPER_TABLE_II", "add_parser", "learn_one", "table_ii"]
+__all__ = ["METHODS", "PAPER_TABLE_II", "add_parser", "table_ii", "table_markdown"]
 
 METHODS = ("pilco", "pilco-no-marker", "qlearning")
 
@@ -36,6 +37,8 @@ PAPER_TABLE_II: dict[str, tuple[float, int]] = {
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Adds the ``shirt`` subcommands to ``sub``."""
+    from clothfold.sweeps import add_sweep_arguments
+
     shirt = sub.add_parser("shirt", help="the sleeve fold on Baxter's chest").add_subparsers(
         dest="shirt", required=True
     )
@@ -52,6 +55,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     sp.add_argument("--first-seed", type=int, default=0)
     sp.add_argument("--out", type=Path, required=True)
     _common(sp)
+    add_sweep_arguments(sp, workers=2)  # --workers --ray --ray-address --retries --resume
     sp.set_defaults(func=_sweep)
     tp = shirt.add_parser("table", help="Table II and the E_m figure from the summaries under a directory")
     tp.add_argument("runs", type=Path, help="directory holding <method>-<seed>/summary.json")
@@ -68,82 +72,22 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true")
 
 
-def _configs(args: argparse.Namespace) -> tuple[Any, Any]:
-    from clothfold.learn.gp import GPConfig
-    from clothfold.tasks.shirt.pilco import ShirtPilcoConfig
-    from clothfold.tasks.shirt.qlearning import ShirtQConfig
-
-    # one padding bucket holds every PILCO data set of the run (10 transitions an episode)
-    gp = GPConfig(max_iterations=80, pad_to=max(100, 10 * int(args.pilco_episodes)))
-    pilco = ShirtPilcoConfig(
-        max_episodes=int(args.pilco_episodes), policy_iterations=int(args.iterations), n_basis=int(args.basis), gp=gp
-    )
-    return pilco, ShirtQConfig(max_episodes=int(args.q_episodes))
-
-
-def _summary(run: Any, complete: bool, settings: dict[str, Any], wall: float) -> dict[str, Any]:
+def _settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The run settings of ``shirt_run`` the options give."""
     return {
-        "method": run.method,
-        "seed": run.seed,
-        "complete": complete,
-        "episodes": run.episodes,
-        "success": run.success,
-        "E_m": run.e_m,
-        "final_E_m": run.e_m[-1] if run.e_m else None,
-        "cost": run.cost,
-        "seconds": run.seconds,
-        "wall_seconds": wall,
-        "final_hand": run.final_hand,
-        "final_controls": run.final_controls,
-        "extra": run.extra,
-        "settings": settings,
+        "pilco_episodes": int(args.pilco_episodes),
+        "iterations": int(args.iterations),
+        "basis": int(args.basis),
+        "q_episodes": int(args.q_episodes),
     }
-
-
-def learn_one(method: str, seed: int, out: Path, args: argparse.Namespace) -> dict[str, Any]:
-    """Runs one method on one seed into ``out``; returns the summary."""
-    from dataclasses import asdict, replace
-
-    from clothfold.tasks.shirt.pilco import run_shirt_pilco
-    from clothfold.tasks.shirt.qlearning import run_shirt_qlearning
-    from clothfold.tasks.shirt.task import default_task
-
-    task = default_task()
-    pilco, qcfg = _configs(args)
-    out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    log = None if args.quiet else print
-    if method == "qlearning":
-        settings = {"qlearning": asdict(qcfg)}
-    else:
-        pilco = replace(pilco, marker_term=(method == "pilco"))
-        settings = {"pilco": asdict(pilco)}
-    settings["task"] = {
-        "n_moves": task.config.n_moves,
-        "step_seconds": task.config.step_seconds,
-        "success_threshold": task.config.success_threshold,
-        "success_run": task.config.success_run,
-        "grid_step": task.config.grid_step,
-    }
-
-    def write(run: Any, complete: bool = False) -> dict[str, Any]:
-        s = _summary(run, complete, settings, time.perf_counter() - start)
-        (out / "summary.json").write_text(json.dumps(s, indent=1) + "\n")
-        return s
-
-    if method == "qlearning":
-        run = run_shirt_qlearning(task, qcfg, seed=seed, log=log, on_episode=write)
-    elif method in ("pilco", "pilco-no-marker"):
-        run = run_shirt_pilco(task, pilco, seed=seed, log=log, on_episode=write)
-    else:
-        from clothfold.exceptions import InvalidArgumentError
-
-        raise InvalidArgumentError(f"method: must be one of {METHODS}, got {method!r}", "method")
-    return write(run, complete=True)
 
 
 def _learn(args: argparse.Namespace) -> int:
-    s = learn_one(args.method, int(args.seed), args.out, args)
+    from clothfold.sweeps import SUMMARY, write_json
+    from clothfold.sweeps.studies import shirt_run
+
+    s = shirt_run(args.out, args.method, int(args.seed), **_settings(args), log=not args.quiet)
+    write_json(args.out / SUMMARY, s)
     n = s["episodes"]
     print(
         f"{s['method']} seed {s['seed']} episodes {n if n is not None else 'none'} success {s['success']} "
@@ -212,24 +156,50 @@ def _table(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    import sys
+
+    from tqdm import tqdm
+
+    from clothfold.exceptions import ClothfoldError
+    from clothfold.sweeps import backend_from_args, complete_summaries, run_sweep, write_json
+    from clothfold.sweeps.studies import shirt_specs
     from clothfold.viz.shirt import e_m_figure
 
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    summaries = []
     out: Path = args.out
-    # seed by seed, every method on each, so a sweep cut short still compares the methods
-    for seed in range(int(args.first_seed), int(args.first_seed) + int(args.seeds)):
-        for method in methods:
-            s = learn_one(method, seed, out / f"{method}-{seed}", args)
-            summaries.append(s)
-            print(
-                f"sweep {method} seed {seed} episodes {s['episodes']} final_E_m {s['final_E_m']:.4f} "
-                f"{s['wall_seconds']:.0f}s",
-                flush=True,
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    first = int(args.first_seed)
+
+    def tables(figure: bool) -> dict[str, dict[str, Any]]:
+        # from every complete summary on disk: the runs done now and those a resume kept
+        summaries = complete_summaries(specs)
+        table = table_ii(summaries)
+        write_json(out / "table.json", table)
+        (out / "table.md").write_text(table_markdown(table))
+        if figure and summaries:
+            e_m_figure(summaries, out / "e_m.png")
+        return table
+
+    def finished(_spec: Any, s: dict[str, Any]) -> None:
+        if not args.quiet:
+            tqdm.write(
+                f"sweep {s['method']} seed {s['seed']} episodes {s['episodes']} final_E_m {s['final_E_m']:.4f} "
+                f"{s['wall_seconds']:.0f}s"
             )
-            table = table_ii(summaries)
-            (out / "table.json").write_text(json.dumps(table, indent=1) + "\n")
-            (out / "table.md").write_text(table_markdown(table))
-    e_m_figure(summaries, out / "e_m.png")
-    print(table_markdown(table_ii(summaries)), end="")
-    return 0
+        tables(figure=False)
+
+    try:
+        specs = shirt_specs(out, methods, range(first, first + int(args.seeds)), **_settings(args))
+        result = run_sweep(
+            specs,
+            backend=backend_from_args(args),
+            resume=args.resume,
+            desc="shirt sweep",
+            progress=False if args.quiet else None,
+            on_result=finished,
+        )
+    except ClothfoldError as exc:
+        print(f"clothfold shirt sweep: {exc}", file=sys.stderr)
+        return 2
+    print(table_markdown(tables(figure=True)), end="")
+    print(f"-> {out}/table.json, {out}/table.md, {out}/e_m.png")
+    return result.exit_status

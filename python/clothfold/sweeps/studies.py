@@ -39,9 +39,11 @@ def shirt_run(
     iterations: int = 30,
     basis: int = 10,
     q_episodes: int = 300,
+    log: bool = False,
 ) -> dict[str, Any]:
     """One method of Table II on one seed (PILCO with or without the marker term, or
-    Q-learning) on the default shirt task; returns its summary."""
+    Q-learning) on the default shirt task; returns its summary. ``log`` prints the learner's
+    progress lines (``clothfold shirt learn`` does; a sweep shows its bar instead)."""
     from clothfold.learn.gp import GPConfig
     from clothfold.tasks.shirt.pilco import ShirtPilcoConfig, run_shirt_pilco
     from clothfold.tasks.shirt.qlearning import ShirtQConfig, run_shirt_qlearning
@@ -49,6 +51,8 @@ def shirt_run(
 
     if method not in SHIRT_METHODS:
         raise InvalidArgumentError(f"method: must be one of {SHIRT_METHODS}, got {method!r}", "method")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     task = default_task()
     # one padding bucket holds every PILCO data set of the run (10 transitions an episode)
     gp = GPConfig(max_iterations=80, pad_to=max(100, 10 * int(pilco_episodes)))
@@ -92,23 +96,34 @@ def shirt_run(
     def on_episode(run: Any) -> None:
         write_json(out / SUMMARY, summarise(run, False))
 
+    printer = print if log else None
     if method == "qlearning":
-        run = run_shirt_qlearning(task, qcfg, seed=seed, on_episode=on_episode)
+        run = run_shirt_qlearning(task, qcfg, seed=seed, log=printer, on_episode=on_episode)
     else:
-        run = run_shirt_pilco(task, pilco, seed=seed, on_episode=on_episode)
+        run = run_shirt_pilco(task, pilco, seed=seed, log=printer, on_episode=on_episode)
     return summarise(run, True)
 
 
-def shirt_specs(out: str | Path, methods: Sequence[str], seeds: Sequence[int], **settings: Any) -> list[RunSpec]:
+def shirt_specs(
+    out: str | Path,
+    methods: Sequence[str],
+    seeds: Sequence[int],
+    *,
+    function: str = "clothfold.sweeps.studies:shirt_run",
+    **settings: Any,
+) -> list[RunSpec]:
     """Table II's runs, seed by seed and every method on each (so a sweep cut short still
-    compares the methods), into ``out/<method>-<seed>/``; ``settings`` go to :func:`shirt_run`."""
+    compares the methods), into ``out/<method>-<seed>/``; ``settings`` go to :func:`shirt_run`
+    (or to ``function``, a run function taking the same arguments)."""
     unknown = [m for m in methods if m not in SHIRT_METHODS]
     if unknown or not methods:
         raise InvalidArgumentError(f"methods: expected some of {SHIRT_METHODS}, got {list(methods)}", "methods")
+    if not seeds:
+        raise InvalidArgumentError("seeds: no seed given", "seeds")
     root = Path(out)
     return [
         RunSpec(
-            "clothfold.sweeps.studies:shirt_run",
+            function,
             {"method": m, "seed": int(s), **settings},
             root / f"{m}-{s}",
             label=f"shirt {m} seed {s}",
@@ -127,9 +142,10 @@ def pilco_run(
     restarts: int = 2,
     basis: int = 10,
     horizon: float = 4.0,
+    log: bool = False,
 ) -> dict[str, Any]:
     """PILCO on a benchmark swing-up (``cartpole`` or ``pendulum``) with one seed; writes
-    ``out/cost.png`` too and returns the summary."""
+    ``out/cost.png`` too and returns the summary. ``log`` prints a line per episode."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -140,6 +156,8 @@ def pilco_run(
 
     if system not in PILCO_SYSTEMS:
         raise InvalidArgumentError(f"system: must be one of {PILCO_SYSTEMS}, got {system!r}", "system")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     plant = cartpole() if system == "cartpole" else pendulum()
     config = PilcoConfig(
         horizon=horizon, n_basis=basis, max_episodes=episodes, policy_iterations=iterations, policy_restarts=restarts
@@ -184,7 +202,7 @@ def pilco_run(
         write_json(out / SUMMARY, summarise(False), indent=2)
 
     # (the systems' frozen dataclasses satisfy System's read-only use; mypy wants settable members)
-    result = run_pilco(plant, config, seed=seed, on_episode=on_episode)  # type: ignore[arg-type]
+    result = run_pilco(plant, config, seed=seed, log=print if log else None, on_episode=on_episode)  # type: ignore[arg-type]
     fig, ax = plt.subplots(figsize=(5, 3.2))
     ax.plot(range(len(result.costs)), result.costs, "o-", label="observed")
     ax.plot(range(len(records)), [np.nan if e.random else e.predicted_cost for e in records], "x--", label="predicted")
@@ -198,9 +216,16 @@ def pilco_run(
     return summarise(True)
 
 
-def pilco_specs(out: str | Path, system: str, seeds: Sequence[int], **settings: Any) -> list[RunSpec]:
+def pilco_specs(
+    out: str | Path,
+    system: str,
+    seeds: Sequence[int],
+    *,
+    function: str = "clothfold.sweeps.studies:pilco_run",
+    **settings: Any,
+) -> list[RunSpec]:
     """The PILCO seeds of one benchmark into ``out/seed-<seed>/``; ``settings`` go to
-    :func:`pilco_run`."""
+    :func:`pilco_run` (or to ``function``, a run function taking the same arguments)."""
     if system not in PILCO_SYSTEMS:
         raise InvalidArgumentError(f"system: must be one of {PILCO_SYSTEMS}, got {system!r}", "system")
     if not seeds:
@@ -208,7 +233,7 @@ def pilco_specs(out: str | Path, system: str, seeds: Sequence[int], **settings: 
     root = Path(out)
     return [
         RunSpec(
-            "clothfold.sweeps.studies:pilco_run",
+            function,
             {"system": system, "seed": int(s), **settings},
             root / f"seed-{s}",
             label=f"pilco {system} seed {s}",

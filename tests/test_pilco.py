@@ -206,28 +206,17 @@ def test_select_equals_fancy_indexing(idx: list[int], axis: int) -> None:
 
 
 def test_cli_seed_sweep_writes_one_table(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    import argparse
     import json
 
-    from clothfold.cli import pilco as pilco_cli
+    from clothfold.cli import main
 
-    args = argparse.Namespace(
-        system="pendulum",
-        seed=0,
-        seeds="3-4",
-        out=tmp_path / "sweep",
-        episodes=1,
-        iterations=3,
-        restarts=1,
-        basis=3,
-        horizon=1.0,
-        quiet=True,
-    )
-    assert pilco_cli.run(args) == 0
-    rows = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
+    out = tmp_path / "sweep"
+    argv = ["pilco", "pendulum", "--seeds", "3-4", "--out", str(out), "--episodes", "1", "--iterations", "3"]
+    assert main([*argv, "--restarts", "1", "--basis", "3", "--horizon", "1", "--quiet", "--workers", "1"]) == 0
+    rows = json.loads((out / "sweep.json").read_text())
     assert [r["seed"] for r in rows] == [3, 4] and all(r["complete"] for r in rows)
-    assert all((tmp_path / "sweep" / f"seed-{s}" / "summary.json").exists() for s in (3, 4))
-    table = (tmp_path / "sweep" / "table.md").read_text().splitlines()
+    assert all((out / f"seed-{s}" / "summary.json").exists() for s in (3, 4))
+    table = (out / "table.md").read_text().splitlines()
     assert table[2].startswith("| 3 | ") and table[3].startswith("| 4 | ")
     assert table[-1].endswith("optimisations.") and "of 2 seeds succeeded" in table[-1]
 

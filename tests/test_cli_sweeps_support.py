@@ -20,7 +20,7 @@ from clothfold.learn.pilco import EpisodeRecord
 from clothfold.sweeps import studies
 from clothfold.tasks.shirt.pilco import ShirtRun
 
-__all__ = ["SHIRT", "PILCO", "pilco_run", "scripted_e_m", "shirt_run"]
+__all__ = ["PILCO", "SHIRT", "pilco_run", "scripted_e_m", "shirt_run"]
 
 SHIRT = "test_cli_sweeps_support:shirt_run"
 PILCO = "test_cli_sweeps_support:pilco_run"

@@ -118,19 +118,23 @@ def shirt_specs(
     unknown = [m for m in methods if m not in SHIRT_METHODS]
     if unknown or not methods:
         raise InvalidArgumentError(f"methods: expected some of {SHIRT_METHODS}, got {list(methods)}", "methods")
-    if not seeds:
-        raise InvalidArgumentError("seeds: no seed given", "seeds")
-    root = Path(out)
-    return [
-        RunSpec(
-            function,
-            {"method": m, "seed": int(s), **settings},
-            root / f"{m}-{s}",
-            label=f"shirt {m} seed {s}",
-        )
-        for s in seeds
+    runs = [
+        ({"method": m, "seed": s, **settings}, f"{m}-{s}", f"shirt {m} seed {s}")
+        for s in _seeds(seeds)
         for m in methods
     ]
+    return _specs(function, out, runs)
+
+
+def _seeds(seeds: Sequence[int]) -> list[int]:
+    if not seeds:
+        raise InvalidArgumentError("seeds: no seed given", "seeds")
+    return [int(s) for s in seeds]
+
+
+def _specs(function: str, out: str | Path, runs: Sequence[tuple[dict[str, Any], str, str]]) -> list[RunSpec]:
+    """The specs of ``function`` from (kwargs, run directory under ``out``, label) triples."""
+    return [RunSpec(function, kwargs, Path(out) / name, label=label) for kwargs, name, label in runs]
 
 
 def pilco_run(
@@ -228,15 +232,5 @@ def pilco_specs(
     :func:`pilco_run` (or to ``function``, a run function taking the same arguments)."""
     if system not in PILCO_SYSTEMS:
         raise InvalidArgumentError(f"system: must be one of {PILCO_SYSTEMS}, got {system!r}", "system")
-    if not seeds:
-        raise InvalidArgumentError("seeds: no seed given", "seeds")
-    root = Path(out)
-    return [
-        RunSpec(
-            function,
-            {"system": system, "seed": int(s), **settings},
-            root / f"seed-{s}",
-            label=f"pilco {system} seed {s}",
-        )
-        for s in seeds
-    ]
+    runs = [({"system": system, "seed": s, **settings}, f"seed-{s}", f"pilco {system} seed {s}") for s in _seeds(seeds)]
+    return _specs(function, out, runs)

@@ -106,6 +106,6 @@ def test_clean_command_refuses_a_file_without_markers_in_one_line(capsys: pytest
     from clothfold.cli import main
 
     kistler = DATA / "ezc3d" / "Kistler.c3d"
-    assert main(["clean", str(kistler), "-o", "/tmp/never.c3d", "--layout", "labelled"]) == 2
+    assert main(["clean", str(kistler), "-o", "/tmp/never.c3d", "--layout", "labelled"]) == 1
     err = capsys.readouterr().err.strip()
     assert "Kistler.c3d" in err and "no marker data" in err and "\n" not in err

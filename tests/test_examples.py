@@ -112,6 +112,25 @@ def _demonstrate(line: str, tmp: Path) -> None:
 Check = Callable[[str, Path], None]
 
 #: script, arguments, check of the last line and the files written.
+
+
+def _vendor_file(line: str, tmp: Path) -> None:
+    m = re.search(r"(\d+) gaps, filled (\d+) by spline, (\d+) by pca, (\d+) left absent", line)
+    assert m, line
+    assert int(m.group(1)) > 0 and int(m.group(2)) + int(m.group(3)) > 0
+    assert line.endswith("read back with the same gaps: True")
+
+
+def _record_rollout(line: str, tmp: Path) -> None:
+    m = re.fullmatch(
+        r"record_rollout: (\d+) frames, reward ([\d.]+), .* and rollout\.(mp4|gif) \((\d+) frames, 160x90\)", line
+    )
+    assert m, line
+    assert 0.0 < float(m[2]) <= 1.0
+    assert (tmp / "rollout.rrd").stat().st_size > 10_000
+    assert (tmp / f"rollout.{m[3]}").stat().st_size > 1000
+
+
 CASES: list[tuple[str, tuple[str, ...], Check]] = [
     ("mocap/clean_capture.py", (), _clean_capture),
     ("mocap/real_gaps.py", ("--gaps", "5"), _real_gaps),
@@ -124,11 +143,18 @@ CASES: list[tuple[str, tuple[str, ...], Check]] = [
     ("shirt/fold_sleeve.py", ("--out", "{tmp}"), _fold_sleeve),
     ("sim/swing_towel.py", ("--out", "{tmp}", "--frames-every", "24"), _swing_towel),
     ("towel/demonstrate.py", ("--n", "2", "--out", "{tmp}"), _demonstrate),
+    ("mocap/vendor_file.py", (str(ROOT / "data/c3d/c3d_org/sample_02/sgi_int.c3d"),), _vendor_file),
+    (
+        "viz/record_rollout.py",
+        ("--out-dir", "{tmp}", "--fps", "2", "--width", "160", "--height", "90"),
+        _record_rollout,
+    ),
 ]
 
 #: Examples too slow for ``make test`` (run with ``-m slow``): the shirt's PILCO compiles its
-#: 10-step long-term cost with JAX, about one to two minutes here.
-SLOW = {"shirt/fold_sleeve.py"}
+#: 10-step long-term cost with JAX, about one to two minutes here; the recording example swings
+#: the full towel twice and follows it with the robot's IK.
+SLOW = {"shirt/fold_sleeve.py", "viz/record_rollout.py"}
 
 
 @pytest.mark.parametrize(

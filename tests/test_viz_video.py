@@ -126,27 +126,3 @@ def test_frame_indices_sample_the_latest_frame(dt, n, fps, start):
     assert np.all(times[k] <= at + 1e-9)
     nxt = np.minimum(k + 1, n - 1)
     assert np.all((nxt == k) | (times[nxt] > at - 1e-9))
-
-
-@pytest.mark.slow
-def test_record_rollout_example(tmp_path):
-    """The example runs as a script (small frames, few of them) and ends with its summary line
-    (slow: two 4-5 s swings of the full towel, the robot's IK and the finishing motion)."""
-    import re
-    import sys
-    from pathlib import Path
-
-    script = Path(__file__).resolve().parents[1] / "examples" / "viz" / "record_rollout.py"
-    args = ["--out-dir", str(tmp_path), "--fps", "2", "--width", "160", "--height", "90"]
-    proc = subprocess.run(
-        [sys.executable, str(script), *args], capture_output=True, text=True, timeout=600, check=False
-    )
-    assert proc.returncode == 0, proc.stderr
-    last = proc.stdout.strip().splitlines()[-1]
-    match = re.fullmatch(
-        r"record_rollout: (\d+) frames, reward ([\d.]+), .* and rollout\.(mp4|gif) \((\d+) frames, 160x90\)", last
-    )
-    assert match, last
-    assert 0.0 < float(match[2]) <= 1.0
-    assert (tmp_path / "rollout.rrd").stat().st_size > 10_000
-    assert (tmp_path / f"rollout.{match[3]}").stat().st_size > 1000

@@ -10,6 +10,7 @@ of them when not given); ``--ray-address`` joins an existing cluster.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 
 from clothfold.exceptions import InvalidArgumentError
 from clothfold.sweeps.pool import PoolBackend
@@ -18,12 +19,28 @@ from clothfold.sweeps.runner import Backend
 __all__ = ["add_sweep_arguments", "backend_from_args"]
 
 
+def _at_least(minimum: int) -> Callable[[str], int]:
+    """An integer option of at least ``minimum``, refused by the parser (exit 2) otherwise."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
 def add_sweep_arguments(parser: argparse.ArgumentParser, *, workers: int | None = 2) -> None:
     """Adds the sweep options to ``parser``; ``workers`` is ``--workers``'s default."""
     g = parser.add_argument_group("sweep execution")
     g.add_argument(
         "--workers",
-        type=int,
+        type=_at_least(1),
         default=None,
         help=f"runs at a time: local processes, or the CPUs of a local Ray (default {workers} processes; "
         "with --ray, every CPU)",
@@ -36,7 +53,9 @@ def add_sweep_arguments(parser: argparse.ArgumentParser, *, workers: int | None 
     g.add_argument(
         "--ray-address", metavar="ADDRESS", help="run on the Ray cluster at ADDRESS (e.g. auto, or HOST:6379)"
     )
-    g.add_argument("--retries", type=int, default=0, help="restarts of a run whose worker or node died (default 0)")
+    g.add_argument(
+        "--retries", type=_at_least(0), default=0, help="restarts of a run whose worker or node died (default 0)"
+    )
     g.add_argument(
         "--resume", action="store_true", help="continue the sweep in --out: keep its complete runs, redo the rest"
     )

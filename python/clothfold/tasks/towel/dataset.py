@@ -32,6 +32,7 @@ from clothfold.mocap.capture import Calibration, CaptureConfig, capture
 from clothfold.tasks.towel.demonstrator import TOWEL_CAPTURE, Demonstration, TowelTask, demonstrate
 from clothfold.tasks.towel.learning import TrainingSet
 from clothfold.tasks.towel.person import Person
+from clothfold.tasks.towel.rollout import fill_missing
 from clothfold.trajectory import to_fixed
 
 __all__ = ["RecordedSet", "SessionConfig", "fill_missing", "load_training_set", "record_demonstrations"]
@@ -141,28 +142,6 @@ def record_demonstrations(
     }
     (directory / "manifest.json").write_text(json.dumps(manifest, indent=1))
     return RecordedSet(directory, names, attempts, ghosts, missing, calibration)
-
-
-def fill_missing(
-    times: NDArray[np.float64], points: NDArray[np.float64], max_run: int | None = None
-) -> tuple[NDArray[np.float64], int]:
-    """Linear interpolation in time of the samples a cleaning left missing (held constant past
-    the ends); returns the filled copy and how many samples were filled. A marker never seen,
-    or missing for more than ``max_run`` frames in a row, is an error."""
-    out = points.copy()
-    missing = ~np.isfinite(out).all(axis=2)
-    for k in np.flatnonzero(missing.any(axis=0)):
-        seen = ~missing[:, k]
-        if not seen.any():
-            raise ClothfoldError(f"marker {k} was never seen in the capture")
-        if max_run is not None:
-            edges = np.diff(np.concatenate([[0], (~seen).astype(np.int8), [0]]))
-            runs = np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)
-            if runs.max() > max_run:
-                raise ClothfoldError(f"marker {k} is missing for {runs.max()} frames in a row")
-        for c in range(3):
-            out[missing[:, k], k, c] = np.interp(times[missing[:, k]], times[seen], out[seen, k, c])
-    return out, int(missing.sum())
 
 
 def _manifest(d: Path) -> dict:

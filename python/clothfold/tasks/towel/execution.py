@@ -19,16 +19,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from clothfold.exceptions import SimulationError
 from clothfold.learn.power import ACTION_CHANNELS
-from clothfold.mocap import clean
-from clothfold.mocap.capture import capture
 from clothfold.registration import reward
 from clothfold.robot import Robot
 from clothfold.robot.acceleration import WAM_ACCELERATION, limit_acceleration
 from clothfold.robot.joint_trajectory import solve_trajectory
-from clothfold.tasks.towel.dataset import fill_missing
 from clothfold.tasks.towel.demonstrator import TowelTask
 from clothfold.tasks.towel.noise import ExecutionDraw, ExecutionNoise, start_cloth
-from clothfold.tasks.towel.rollout import Rollout, RolloutConfig, action_hands, simulate_towel
+from clothfold.tasks.towel.rollout import Rollout, RolloutConfig, action_hands, observe_rollout, simulate_towel
 from clothfold.trajectory import FIXED_FRAMES, to_fixed
 
 __all__ = ["Executor", "execute_noisy"]
@@ -59,20 +56,7 @@ def execute_noisy(
     cloth, _ = start_cloth(task.cloth(), task.held, np.asarray(traj.achieved[0]), draw)
     result = simulate_towel(task, cloth, robot, traj, float(times[-1]), robot_body=config.robot_body)
     assert result.positions is not None
-    observed: NDArray[np.float64]
-    if config.observe == "exact":
-        observed, leftover = result.markers, 0
-    else:
-        cap = capture(
-            result.times,
-            result.markers,
-            vertices=result.positions,
-            triangles=cloth.triangles,
-            config=config.capture,
-            rng=rng,
-        )
-        cleaned = clean(cap.recording, n_markers=result.markers.shape[1], max_jump=config.max_jump)
-        observed, leftover = fill_missing(result.times, cleaned.recording.points)
+    observed, leftover = observe_rollout(result, cloth, config, rng)
     observation = to_fixed(result.times, observed, n=FIXED_FRAMES)
     final = observation[-1, 1:].reshape(-1, 3)
     # The quality is judged on the table, from the towel's own rest shape (rigid placement

@@ -27,7 +27,16 @@ from clothfold.sim.simulate import SimState
 from clothfold.tasks.towel.demonstrator import TOWEL_CAPTURE, TowelTask
 from clothfold.trajectory import FIXED_FRAMES, resample_at, to_fixed
 
-__all__ = ["ACTION_CHANNELS", "Rollout", "RolloutConfig", "action_hands", "execute", "simulate_towel"]
+__all__ = [
+    "ACTION_CHANNELS",
+    "Rollout",
+    "RolloutConfig",
+    "action_hands",
+    "execute",
+    "fill_missing",
+    "observe_rollout",
+    "simulate_towel",
+]
 
 
 @dataclass(frozen=True)
@@ -112,18 +121,47 @@ def action_hands(action: ArrayLike, frame_rate: float) -> tuple[NDArray[np.float
     return times, hands
 
 
-def _fill_leftover(times: NDArray[np.float64], points: NDArray[np.float64]) -> tuple[NDArray[np.float64], int]:
-    """Linear interpolation in time of the samples the cleaning left missing (held constant
-    past the last seen sample); a marker never seen is an error."""
+def fill_missing(
+    times: NDArray[np.float64], points: NDArray[np.float64], max_run: int | None = None
+) -> tuple[NDArray[np.float64], int]:
+    """Linear interpolation in time of the samples a cleaning left missing (held constant past
+    the ends); returns the filled copy and how many samples were filled. A marker never seen,
+    or missing for more than ``max_run`` frames in a row, is an error."""
     out = points.copy()
     missing = ~np.isfinite(out).all(axis=2)
     for k in np.flatnonzero(missing.any(axis=0)):
         seen = ~missing[:, k]
         if not seen.any():
-            raise ClothfoldError(f"marker {k} was never seen in the rollout's capture")
+            raise ClothfoldError(f"marker {k} was never seen in the capture")
+        if max_run is not None:
+            edges = np.diff(np.concatenate([[0], (~seen).astype(np.int8), [0]]))
+            runs = np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)
+            if runs.max() > max_run:
+                raise ClothfoldError(f"marker {k} is missing for {runs.max()} frames in a row")
         for c in range(3):
             out[missing[:, k], k, c] = np.interp(times[missing[:, k]], times[seen], out[seen, k, c])
     return out, int(missing.sum())
+
+
+def observe_rollout(
+    result: SimResult, cloth: Cloth, config: RolloutConfig, rng: np.random.Generator
+) -> tuple[NDArray[np.float64], int]:
+    """The markers a rollout's observer sees (``config.observe``): the simulator's exact markers,
+    or the simulated capture of ``result`` cleaned and its leftover gaps interpolated; returns
+    them and how many samples were interpolated."""
+    if config.observe == "exact":
+        return result.markers, 0
+    assert result.positions is not None
+    cap = capture(
+        result.times,
+        result.markers,
+        vertices=result.positions,
+        triangles=cloth.triangles,
+        config=config.capture,
+        rng=rng,
+    )
+    cleaned = clean(cap.recording, n_markers=result.markers.shape[1], max_jump=config.max_jump)
+    return fill_missing(result.times, cleaned.recording.points)
 
 
 def simulate_towel(
@@ -168,19 +206,7 @@ def execute(
     cloth = task.cloth()
     result = simulate_towel(task, cloth, robot, traj, float(times[-1]), robot_body=config.robot_body)
     assert result.positions is not None
-    if config.observe == "exact":
-        observed, leftover = result.markers, 0
-    else:
-        cap = capture(
-            result.times,
-            result.markers,
-            vertices=result.positions,
-            triangles=cloth.triangles,
-            config=config.capture,
-            rng=rng,
-        )
-        cleaned = clean(cap.recording, n_markers=result.markers.shape[1], max_jump=config.max_jump)
-        observed, leftover = _fill_leftover(result.times, cleaned.recording.points)
+    observed, leftover = observe_rollout(result, cloth, config, rng)
     observation = to_fixed(result.times, observed, n=FIXED_FRAMES)
     final = observation[-1, 1:].reshape(-1, 3)
     r = reward(training_finals, final)
